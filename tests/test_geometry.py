@@ -64,20 +64,33 @@ def surveys(draw):
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(surveys())
 def test_spline_axis_properties(sv):
-    # Unit tangent, kappa perpendicular to t, arc length close to survey MD, the spline
-    # passes through the minimum-curvature station positions.
+    # Unit tangent, kappa perpendicular to t, the model's TD is the survey's TD and its own
+    # arc length is close to it, the axis passes through the minimum-curvature station positions.
     ax = axis_from_survey(sv)
-    assert ax.total_md_m == pytest.approx(sv.md_m[-1], rel=2e-3)
+    assert ax.total_md_m == sv.md_m[-1]
+    assert ax.knots_arc_m[-1] == pytest.approx(sv.md_m[-1], rel=1e-4)
     s = np.linspace(0, ax.total_md_m, 301)
     t, kap, phi = ax.frame(s)
     np.testing.assert_allclose(np.linalg.norm(t, axis=1), 1.0, atol=1e-9)
     assert np.abs(np.einsum("ij,ij->i", t, kap)).max() < 1e-9
     assert np.isfinite(phi).all()
     pos = minimum_curvature(sv.md_m, sv.inc_rad, sv.azi_rad)
-    np.testing.assert_allclose(ax.spline(sv.md_m), pos, atol=1e-6)  # the stations are knots (MD parameter)
-    # MD -> position is consistent with the arc length: |dP| <= dMD
+    np.testing.assert_allclose(ax.position_m(sv.md_m), pos, atol=1e-6)  # the stations, at their survey MD
+    # MD -> position is consistent with the arc length: |dP| <= d(arc length)
     p = ax.position_m(s)
-    assert (np.linalg.norm(np.diff(p, axis=0), axis=1) <= np.diff(s) * (1 + 1e-9)).all()
+    assert (np.linalg.norm(np.diff(p, axis=0), axis=1) <= np.diff(ax.arc_of_md(s)) * (1 + 1e-9)).all()
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(surveys())
+def test_axis_honours_the_measured_tangents(sv):
+    # At every station the axis's tangent is the survey's inc/azi direction (issue 14 item 5):
+    # the measured directions are data, not something the interpolation may trade away.
+    ax = axis_from_survey(sv)
+    t, _, _ = ax.frame(sv.md_m)
+    np.testing.assert_allclose(t, direction(sv.inc_rad, sv.azi_rad), atol=1e-9)
+    inc, _ = ax.inclination_azimuth_rad(sv.md_m)
+    np.testing.assert_allclose(inc, sv.inc_rad, atol=1e-7)
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -152,3 +165,51 @@ def test_sparse_plan_stays_on_the_minimum_curvature_path():
         out.append(solve_on_grid(AxisGrid.build(ax, 5.0), s, h, Fluid(), Motion(0.0, 60.0), profiles=False))
     assert out[0].surface_torque_Nm == pytest.approx(out[1].surface_torque_Nm, rel=0.02)
     assert out[0].hookload_N == pytest.approx(out[1].hookload_N, rel=1e-4)
+
+
+DATA = __import__("pathlib").Path(__file__).parent / "data"
+
+
+def _doglegs(sv):
+    t = direction(sv.inc_rad, sv.azi_rad)
+    return 2.0 * np.arctan2(np.linalg.norm(t[1:] - t[:-1], axis=1), np.linalg.norm(t[1:] + t[:-1], axis=1))
+
+
+def test_total_turning_equals_the_sum_of_doglegs_on_volve_f4():
+    # A survey means its minimum-curvature arcs: the smoothed axis must turn as much as the
+    # doglegs say (issue 14 item 5: the cubic spline through station positions turned 141.1 deg
+    # where F-4's doglegs sum to 143.6 deg, 1.8 % low).  Stations of Volve F-4, tests/data.
+    from torquedrag.geometry.io import read_survey_csv
+
+    sv = read_survey_csv(DATA / "volve_f4_survey.csv")
+    ax = axis_from_survey(sv)
+    s = np.linspace(0.0, ax.total_md_m, 200001)
+    _, kap, _ = ax.frame(s)
+    turning = np.trapezoid(np.linalg.norm(kap, axis=1), s)
+    assert math.degrees(_doglegs(sv).sum()) == pytest.approx(143.617, abs=1e-3)
+    assert turning == pytest.approx(_doglegs(sv).sum(), rel=3e-3)
+    assert ax.total_md_m == sv.md_m[-1] == 3510.0  # TD is the survey's TD (issue 14 item 9)
+    assert ax.md_mismatch_m < 0.01
+
+
+def test_results_do_not_step_with_station_spacing():
+    # The same minimum-curvature well surveyed at other spacings (stations added on the arcs,
+    # tangents by spherical interpolation): Volve F-4 (intervals of 0.9 .. 183 m) densified to
+    # <= 60, 30 and 10 m.  Stations on an arc add no curvature change, so the axis is the same;
+    # at 10 m the transitions at the original stations are clamped to half an interval (< 5 m).
+    from torquedrag.geometry.axis import densify_survey
+    from torquedrag.geometry.io import read_survey_csv
+
+    sv = read_survey_csv(DATA / "volve_f4_survey.csv")
+    sc0 = td.load_scenario(__import__("conftest").ROOT / "scenarios" / "real" / "land_well.toml")
+    res = {}
+    for sp in (None, 60.0, 30.0, 10.0):
+        md, inc, azi = (sv.md_m, sv.inc_rad, sv.azi_rad) if sp is None else \
+            densify_survey(sv.md_m, sv.inc_rad, sv.azi_rad, sp)
+        prep = td.prepare(sc0.with_axis(axis_from_survey(Survey(md, inc, azi, "d"))), ds_m=2.0)
+        res[sp] = [td.solve(prep, operation=op, model="soft", profiles=False) for op in ("trip_out", "rotate")]
+    base = res[None]
+    for sp in (60.0, 30.0, 10.0):
+        tol = 1e-9 if sp > 10 else 1e-3
+        assert res[sp][0].hookload_N == pytest.approx(base[0].hookload_N, rel=tol)
+        assert res[sp][1].surface_torque_Nm == pytest.approx(base[1].surface_torque_Nm, rel=tol)

@@ -1,10 +1,20 @@
-"""Smooth well axis: table of points -> parametric cubic spline -> arc-length (MD) parametrisation.
+"""Smooth well axis: a table -> a piecewise polynomial curve -> quantities per arc length.
 
-The paper (Sect. 2, Eqs. 1-6 and 22-26) turns a table of axis points into an analytic curve
-with cubic splines, so that curvature is continuous.  Here the points are splined in a
-parameter ``u`` (the table's MD, or the chord length), and every quantity is then expressed
-exactly as a derivative with respect to the true arc length ``s`` of that spline: the model's
-MD *is* the arc length of the smoothed axis.
+* A **survey** (MD/INC/AZI) is a *quintic Hermite* curve in the survey MD: at every station
+  it passes through the minimum-curvature position, has the *measured* unit tangent and a
+  curvature vector blended from the two adjacent minimum-curvature arcs (see
+  :func:`station_curvature`).  Position, tangent and curvature are continuous (C2), the
+  tangent between two stations turns (nearly) along the great circle of the arc, so the
+  total turning equals the sum of the survey's doglegs, and a straight or vertical stretch
+  between two stations with equal tangents is exactly straight.
+* An **XYZ table** has no tangents: it is splined as in the paper (Sect. 2, Eqs. 1-6 and
+  22-26), a cubic spline (not-a-knot) in the table's MD or the chord length.
+
+Every quantity is then expressed exactly as a derivative with respect to the true arc length
+``s`` of that curve.  The MD a user sees is the survey's MD: at every station it is the
+station's MD, in between it is the arc length stretched linearly over the interval (the
+smoothed axis is a few 1e-5 of each interval longer or shorter than the survey says;
+:attr:`WellAxis.md_mismatch_m`).  For an XYZ table the MD is the arc length.
 
 No Frenet frame is needed: the solver works with the curvature vector ``kappa = dt/ds``
 (zero on straight stretches, never undefined) and with ``phi = (d2t/ds2)_perp``.  A cubic
@@ -16,8 +26,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import math
+
 import numpy as np
-from scipy.interpolate import CubicSpline
+from scipy.interpolate import CubicSpline, PPoly
 
 from ..errors import InputError
 from .survey import DistortionTable, Survey, XYZTable, direction, minimum_curvature
@@ -37,23 +49,57 @@ class TieOn:
     note: str = ""
 
 
+def _tkphi(a, b, c):
+    """Unit tangent t, kappa = dt/ds [1/m] and phi = (d2t/ds2)_perp [1/m2] from the first three
+    derivatives a, b, c (n, 3) of a curve with respect to any parameter (chain rule)."""
+    s2 = np.einsum("ij,ij->i", a, a)
+    sg = np.sqrt(s2)
+    p = np.einsum("ij,ij->i", a, b)
+    pdot = np.einsum("ij,ij->i", b, b) + np.einsum("ij,ij->i", a, c)
+    t = a / sg[:, None]
+    kap = (b * s2[:, None] - a * p[:, None]) / (s2 * s2)[:, None]
+    kdot = (c * s2[:, None] + b * p[:, None] - a * pdot[:, None]) / (s2 * s2)[:, None] \
+        - 4.0 * p[:, None] * (b * s2[:, None] - a * p[:, None]) / (s2 ** 3)[:, None]
+    t2 = kdot / sg[:, None]
+    phi = t2 - np.einsum("ij,ij->i", t2, t)[:, None] * t
+    return t, kap, phi
+
+
 @dataclass(frozen=True, eq=False)
 class WellAxis:
-    """A smooth (C2) well axis; evaluate it at MD (arc length) ``md_m`` [m].
+    """A smooth (C2) well axis; evaluate it at MD ``md_m`` [m].
 
-    Build with :func:`axis_from_survey`, :func:`axis_from_xyz` or :func:`axis_from_points`.
+    ``spline`` is a piecewise polynomial (scipy PPoly) in the parameter ``u`` with breakpoints
+    ``knots_u``; ``knots_arc_m`` is its arc length at the knots and ``knots_md_m`` the MD
+    there (the survey's MD; for an XYZ table the arc length itself).  Build with
+    :func:`axis_from_survey`, :func:`axis_from_xyz` or :func:`axis_from_points`.
     """
 
-    spline: CubicSpline
+    spline: PPoly
     knots_u: np.ndarray
-    knots_md_m: np.ndarray  # arc length at the knots
+    knots_md_m: np.ndarray  # MD at the knots (survey MD, or the arc length)
     tie_on: TieOn = field(default_factory=lambda: TieOn(False))
     source: str = ""
+    knots_arc_m: np.ndarray = None  # arc length at the knots (None: equal to knots_md_m)
+
+    def __post_init__(self):
+        if self.knots_arc_m is None:
+            object.__setattr__(self, "knots_arc_m", self.knots_md_m)
 
     @property
     def total_md_m(self) -> float:
-        """Arc length from MD 0 to the last point [m]."""
+        """MD of the last point [m] (a survey's TD)."""
         return float(self.knots_md_m[-1])
+
+    @property
+    def md_mismatch_m(self) -> float:
+        """Largest |arc length - MD| at the knots [m]: how far the smoothed axis's own length
+        departs from the survey's MD (0 for an XYZ table)."""
+        return float(np.max(np.abs(self.knots_arc_m - self.knots_md_m)))
+
+    def arc_of_md(self, md_m) -> np.ndarray:
+        """Arc length [m] of the smoothed axis at MD [m] (linear in each knot interval)."""
+        return np.interp(np.asarray(md_m, dtype=float), self.knots_md_m, self.knots_arc_m)
 
     # -- arc length <-> spline parameter ------------------------------------------------
     def _speed(self, u):
@@ -68,17 +114,50 @@ class WellAxis:
         return du * (sp @ _GL_W)
 
     def u_of_md(self, md_m) -> np.ndarray:
-        """Spline parameter at MD [m] (Newton on the exact arc length)."""
+        """Spline parameter at MD [m] (MD -> arc length, then Newton on the exact arc length)."""
         md = np.atleast_1d(np.asarray(md_m, dtype=float))
+        arc = np.interp(md, self.knots_md_m, self.knots_arc_m)
         u = np.interp(md, self.knots_md_m, self.knots_u)
-        for _ in range(6):
+        for _ in range(8):
             k = np.clip(np.searchsorted(self.knots_u, u, side="right") - 1, 0, len(self.knots_u) - 2)
-            s = self.knots_md_m[k] + self._arc_from_knot(k, u)
-            du = (md - s) / self._speed(u)
+            s = self.knots_arc_m[k] + self._arc_from_knot(k, u)
+            du = (arc - s) / self._speed(u)
             u = np.clip(u + du, self.knots_u[0], self.knots_u[-1])
             if np.max(np.abs(du)) < 1e-11 * max(1.0, self.total_md_m):
                 break
         return u
+
+    def _piece_derivs(self, k, x):
+        """First three derivatives (n, 3) of polynomial piece(s) ``k`` at local parameter ``x``
+        (one-sided values at a breakpoint: piece k at x = its length is the left limit)."""
+        c = self.spline.c  # (order+1, pieces, 3), highest power first
+        deg = c.shape[0] - 1
+        k = np.asarray(k)
+        x = np.asarray(x, dtype=float)
+        out = []
+        for nu in (1, 2, 3):
+            acc = np.zeros((k.size, 3))
+            for p in range(nu, deg + 1):  # term coef * x^p, p-th power has index deg - p
+                f = math.factorial(p) / math.factorial(p - nu)
+                acc += f * c[deg - p, k, :] * (x ** (p - nu))[:, None]
+            out.append(acc)
+        return out
+
+    def phi_jumps(self):
+        """Interior knots where phi = (d2t/ds2)_perp jumps: (MD [m], jump phi(+) - phi(-) [1/m2]).
+
+        A C2 piecewise polynomial has a continuous curvature but a jumping third derivative:
+        for a stiff string each jump is a concentrated wall force EI * jump [N] at that MD
+        (the shear force -EI phi of Eq. 17 changes there by that amount).
+        """
+        n = len(self.knots_u)
+        if n < 3:
+            return np.zeros(0), np.zeros((0, 3))
+        k = np.arange(n - 2)
+        hl = np.diff(self.knots_u)[:-1]
+        _, _, phl = _tkphi(*self._piece_derivs(k, hl))
+        _, _, phr = _tkphi(*self._piece_derivs(k + 1, np.zeros(n - 2)))
+        return self.knots_md_m[1:-1].copy(), phr - phl
 
     # -- geometry ------------------------------------------------------------------------
     def position_m(self, md_m) -> np.ndarray:
@@ -88,24 +167,11 @@ class WellAxis:
     def frame(self, md_m):
         """Tangent t, curvature vector kappa = dt/ds [1/m] and phi = (d2t/ds2)_perp [1/m2].
 
-        Exact derivatives of the spline with respect to arc length (chain rule on the
+        Exact derivatives of the curve with respect to its arc length (chain rule on the
         parameter u); returns arrays of shape (n, 3).
         """
         u = self.u_of_md(md_m)
-        a = self.spline(u, 1)
-        b = self.spline(u, 2)
-        c = self.spline(u, 3)
-        s2 = np.einsum("ij,ij->i", a, a)
-        sg = np.sqrt(s2)
-        p = np.einsum("ij,ij->i", a, b)
-        pdot = np.einsum("ij,ij->i", b, b) + np.einsum("ij,ij->i", a, c)
-        t = a / sg[:, None]
-        kap = (b * s2[:, None] - a * p[:, None]) / (s2 * s2)[:, None]
-        kdot = (c * s2[:, None] + b * p[:, None] - a * pdot[:, None]) / (s2 * s2)[:, None] \
-            - 4.0 * p[:, None] * (b * s2[:, None] - a * p[:, None]) / (s2 ** 3)[:, None]
-        t2 = kdot / sg[:, None]
-        phi = t2 - np.einsum("ij,ij->i", t2, t)[:, None] * t
-        return t, kap, phi
+        return _tkphi(self.spline(u, 1), self.spline(u, 2), self.spline(u, 3))
 
     def inclination_azimuth_rad(self, md_m):
         """Inclination [rad] and azimuth [rad, 0..2pi) of the smoothed axis at MD [m]."""
@@ -137,17 +203,38 @@ def axis_from_points(points_m, u=None, *, source: str = "points", tie_on: TieOn 
         raise InputError(source, f"point[{i}]", tuple(pts[i]), "repeats the previous point or MD does not increase")
     bc = "not-a-knot" if len(pts) >= 4 else "natural"
     sp = CubicSpline(u, pts, axis=0, bc_type=bc)
-    ax = WellAxis(sp, u, np.zeros_like(u), tie_on or TieOn(False), source)
-    # arc length at the knots
+    return _with_arc_length(WellAxis(sp, u, np.zeros_like(u), tie_on or TieOn(False), source), md_m=None)
+
+
+def _with_arc_length(ax: WellAxis, md_m) -> WellAxis:
+    """Fill the knots' arc length (exact, Gauss-Legendre); MD = ``md_m`` or the arc length."""
+    u = ax.knots_u
     k = np.arange(len(u) - 1)
+    object.__setattr__(ax, "knots_arc_m", np.zeros_like(u))  # _arc_from_knot needs only knots_u
     seg = ax._arc_from_knot(k, u[1:])
-    md = np.concatenate([[0.0], np.cumsum(seg)])
-    object.__setattr__(ax, "knots_md_m", md)
+    arc = np.concatenate([[0.0], np.cumsum(seg)])
+    object.__setattr__(ax, "knots_arc_m", arc)
+    object.__setattr__(ax, "knots_md_m", arc if md_m is None else np.asarray(md_m, dtype=float))
     return ax
 
 
-def axis_from_survey(survey: Survey) -> WellAxis:
-    """Survey (MD/INC/AZI) -> minimum-curvature station positions -> cubic spline in MD.
+#: length [m] over which the smooth axis changes from one minimum-curvature arc to the next
+#: (centred on the station; shorter where the station's intervals are shorter than it)
+TRANSITION_LENGTH_m = 10.0
+
+
+def axis_from_survey(survey: Survey, transition_length_m: float = TRANSITION_LENGTH_m) -> WellAxis:
+    """Survey (MD/INC/AZI) -> the minimum-curvature arcs, made curvature-continuous at the stations.
+
+    Away from the stations the axis *is* the minimum-curvature path (each interval a circular
+    arc).  Where the curvature vector jumps at a station, the arcs are replaced over
+    ``transition_length_m`` centred on it (at most half of each adjacent interval) by two
+    quintic Hermite pieces: at the zone's ends they have the arcs' position, tangent and
+    curvature, at the station its minimum-curvature position, the *measured* tangent and the
+    blended curvature of :func:`station_curvature`.  The axis is C2 (continuous curvature),
+    passes through every station with the survey's tangent, and does not depend on the
+    station spacing: stations added on an arc (no curvature jump) change nothing.  The
+    parameter is the survey MD, so the model's MD at every station is the survey's.
 
     A first station below MD 0 is tied to the surface by a station at MD 0 with
     inclination 0 and the first station's azimuth (a straight vertical section when the
@@ -161,24 +248,149 @@ def axis_from_survey(survey: Survey) -> WellAxis:
         md = np.concatenate([[0.0], md])
         inc = np.concatenate([[0.0], inc])
         azi = np.concatenate([[azi[0]], azi])
-    md, inc, azi = densify_survey(md, inc, azi)
+    md = np.asarray(md, dtype=float)
     pos = minimum_curvature(md, inc, azi)
-    return axis_from_points(pos, u=md, source=survey.source, tie_on=tie)
+    t = direction(inc, azi)
+    start, end = _arc_end_curvatures(md, t)
+    kst = station_curvature(md, t)
+    dmd = np.diff(md)
+    half = 0.5 * float(transition_length_m)
+    ku, kp, kt, kk = [md[0]], [pos[0]], [t[0]], [start[0]]
+
+    def on_arc(i, f):
+        """Position, tangent, curvature at fraction f of interval i (minimum-curvature arc)."""
+        t1, t2 = t[i], t[i + 1]
+        beta = 2.0 * np.arctan2(np.linalg.norm(t2 - t1), np.linalg.norm(t2 + t1))
+        if beta > 1e-9:
+            sb = np.sin(beta)
+            tf = (np.sin((1 - f) * beta) * t1 + np.sin(f * beta) * t2) / sb
+            kf = beta / (dmd[i] * sb) * (np.cos(f * beta) * t2 - np.cos((1 - f) * beta) * t1)
+            bf = f * beta
+            rf = 2.0 / bf * np.tan(bf / 2.0) if bf > 1e-7 else 1.0 + bf * bf / 12.0
+        else:
+            tf = (1 - f) * t1 + f * t2
+            tf = tf / np.linalg.norm(tf)
+            kf = (t2 - t1) / dmd[i]
+            rf = 1.0
+        pf = pos[i] + 0.5 * f * dmd[i] * (t1 + tf) * rf
+        kf = kf - (kf @ tf) * tf
+        return pf, tf, kf
+
+    def add(u, p, tt, k):
+        if u > ku[-1] + 1e-9 * max(1.0, abs(u)):
+            ku.append(u); kp.append(p); kt.append(tt); kk.append(k)
+
+    n = len(md)
+    for i in range(1, n):
+        if i == n - 1:
+            add(md[i], pos[i], t[i], end[-1])
+            break
+        L, R = end[i - 1], start[i]
+        scale = max(np.linalg.norm(L), np.linalg.norm(R))
+        if np.linalg.norm(L - R) <= 1e-9 * scale + 1e-15 or half <= 0.0:
+            add(md[i], pos[i], t[i], 0.5 * (L + R))  # same arc on both sides: no transition
+            continue
+        hl = min(half, 0.5 * dmd[i - 1])
+        hr = min(half, 0.5 * dmd[i])
+        add(md[i] - hl, *on_arc(i - 1, 1.0 - hl / dmd[i - 1]))
+        add(md[i], pos[i], t[i], kst[i])
+        add(md[i] + hr, *on_arc(i, hr / dmd[i]))
+    ku = np.array(ku)
+    pp = quintic_hermite(ku, np.array(kp), np.array(kt), np.array(kk))
+    ax = WellAxis(pp, ku, ku.copy(), tie, survey.source)
+    return _with_arc_length(ax, md_m=ku)
 
 
-#: longest survey interval splined as it is [m]; longer ones get points along their arc
+def _arc_end_curvatures(md_m, t):
+    """Curvature vectors [1/m] of each minimum-curvature arc at its start and at its end.
+
+    The arc from t1 to t2 (dogleg beta over dMD) is t(f) = slerp(t1, t2, f); its curvature
+    vector dt/ds is (beta / (dMD sin beta)) (t2 - t1 cos beta) at the start and
+    (beta / (dMD sin beta)) (t2 cos beta - t1) at the end (beta / sin beta -> 1 as beta -> 0).
+    """
+    t1, t2 = t[:-1], t[1:]
+    dmd = np.diff(md_m)
+    beta = 2.0 * np.arctan2(np.linalg.norm(t2 - t1, axis=1), np.linalg.norm(t2 + t1, axis=1))
+    cb = np.cos(beta)[:, None]
+    big = beta > 1e-6
+    fac = np.ones_like(beta)
+    fac[big] = beta[big] / np.sin(beta[big])
+    fac = (fac / dmd)[:, None]
+    start = fac * (t2 - t1 * cb)
+    end = fac * (t2 * cb - t1)
+    # exactly normal to the station tangents (rounding)
+    start -= np.einsum("ij,ij->i", start, t1)[:, None] * t1
+    end -= np.einsum("ij,ij->i", end, t2)[:, None] * t2
+    return start, end
+
+
+def station_curvature(md_m, t) -> np.ndarray:
+    """Curvature vector (n, 3) [1/m] the smooth axis gets at each survey station.
+
+    Minimum curvature has a curvature jump at every station, from the end of the arc above
+    (L) to the start of the arc below (R).  The blend
+
+        kappa_i = (|R| L + |L| R) / (|L| + |R|) * (1 + cos theta) / 2,   cos theta = L.R / (|L| |R|)
+
+    is the arcs' common curvature where they agree (a circle is reproduced), their harmonic
+    mean when parallel, and zero next to a straight interval (kick-off, end of build, a
+    vertical section) or where the arcs turn opposite ways: the curvature change is then
+    made inside the curved interval, so straight stretches stay exactly straight.  The
+    factor (1 + cos theta)/2 shrinks it where the plane of the dogleg turns at the station
+    (noisy real surveys): between two stations the tangent then stays close to the great
+    circle of the arc, and the total turning of the axis stays within a few 0.1 % of the
+    sum of the doglegs (a smooth path through the corners of the tangent polygon is longer
+    than the polygon; Volve F-4: +0.24 %).  The end stations take their one arc's curvature.
+    """
+    start, end = _arc_end_curvatures(np.asarray(md_m, dtype=float), t)
+    n = len(t)
+    out = np.empty((n, 3))
+    out[0] = start[0]
+    out[-1] = end[-1]
+    L, R = end[:-1], start[1:]
+    nl = np.linalg.norm(L, axis=1)
+    nr = np.linalg.norm(R, axis=1)
+    den = nl + nr
+    ok = den > 1e-300
+    blend = np.zeros_like(L)
+    blend[ok] = (nr[ok, None] * L[ok] + nl[ok, None] * R[ok]) / den[ok, None]
+    cos = np.einsum("ij,ij->i", L, R) / np.maximum(nl * nr, 1e-300)
+    out[1:-1] = blend * (0.5 * (1.0 + np.clip(cos, -1.0, 1.0)))[:, None]
+    return out
+
+
+_QH_INV = np.linalg.inv(np.array([[1.0, 1.0, 1.0], [3.0, 4.0, 5.0], [6.0, 12.0, 20.0]]))
+
+
+def quintic_hermite(u, p, d1, d2) -> PPoly:
+    """Piecewise quintic (PPoly, (n-1) pieces, values (3,)) with the given values ``p``, first
+    ``d1`` and second ``d2`` derivatives at the breakpoints ``u`` (each (n, 3)): C2."""
+    u = np.asarray(u, dtype=float)
+    h = np.diff(u)[:, None]
+    p0, p1 = p[:-1], p[1:]
+    v0, v1 = d1[:-1], d1[1:]
+    a0, a1 = d2[:-1], d2[1:]
+    # P(x) = p0 + v0 x + a0 x^2/2 + c3 x^3 + c4 x^4 + c5 x^5; X = c3 h^3, Y = c4 h^4, Z = c5 h^5
+    r = p1 - p0 - v0 * h - 0.5 * a0 * h * h
+    s = (v1 - v0 - a0 * h) * h
+    q = (a1 - a0) * h * h
+    X = _QH_INV[0, 0] * r + _QH_INV[0, 1] * s + _QH_INV[0, 2] * q
+    Y = _QH_INV[1, 0] * r + _QH_INV[1, 1] * s + _QH_INV[1, 2] * q
+    Z = _QH_INV[2, 0] * r + _QH_INV[2, 1] * s + _QH_INV[2, 2] * q
+    c = np.stack([Z / h ** 5, Y / h ** 4, X / h ** 3, 0.5 * a0, v0, p0])
+    return PPoly(c, u, extrapolate=True)
+
+
+#: survey station spacing of :func:`densify_survey` [m] (a helper for tests and plans; the axis
+#: needs no densification: it honours the stations' tangents)
 MAX_STATION_SPACING_m = 30.0
 
 
 def densify_survey(md_m, inc_rad, azi_rad, max_spacing_m: float = MAX_STATION_SPACING_m):
     """Stations every <= ``max_spacing_m`` along each minimum-curvature arc.
 
-    A cubic spline through far-apart station positions (a plan given as tie-in, kick-off,
-    end of build and TD) ignores the tangents between them and overshoots wildly: a 500 m
-    vertical section would wander off vertical.  Points interpolated *on* the circular arcs
-    (tangent by spherical interpolation, hence the same arc) keep the spline on the
-    minimum-curvature path, with its curvature steps smoothed over one spacing.  Surveys
-    measured every 30 m (100 ft) are left as they are.
+    Points interpolated *on* the circular arcs (tangent by spherical interpolation, hence the
+    same arc): the same well in minimum-curvature terms, surveyed more densely.
     """
     md = np.asarray(md_m, dtype=float)
     t = direction(inc_rad, azi_rad)
@@ -202,7 +414,6 @@ def densify_survey(md_m, inc_rad, azi_rad, max_spacing_m: float = MAX_STATION_SP
     T = np.array(out_t)
     inc = np.arctan2(np.hypot(T[:, 0], T[:, 1]), T[:, 2])
     azi = np.mod(np.arctan2(T[:, 1], T[:, 0]), 2 * np.pi)
-    # keep the given azimuth where the hole is vertical (it is arbitrary there)
     return np.array(out_md), inc, azi
 
 

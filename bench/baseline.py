@@ -80,6 +80,8 @@ class Baseline:
         self.t = np.asarray(g.t)
         self.kappa = np.asarray(g.kappa)
         self.phi = np.asarray(g.phi)
+        self.phi_c = np.asarray(g.phi_c)    # phi without its jumps at the axis's knots
+        self.pc_cum = np.asarray(g.pc_cum)  # cumulative |knot jump of phi| (concentrated loads per EI)
         self.pos = np.asarray(g.pos_m)
         self.w = np.cross(self.t, self.kappa)
         self.k2 = (self.kappa ** 2).sum(axis=1)
@@ -100,7 +102,7 @@ class Baseline:
         t = t / np.sqrt(t @ t)
         kap = _perp(lin(self.kappa), t)
         phi = _perp(lin(self.phi), t)
-        return t, kap, phi, np.cross(t, kap), kap @ kap, self.hermite(x)
+        return t, kap, phi, np.cross(t, kap), kap @ kap, self.hermite(x), lin(self.phi_c), lin(self.pc_cum)
 
     def _string_grid(self, L):
         """Nodes, cells and per-node geometry of the string with the bit at MD L."""
@@ -122,11 +124,15 @@ class Baseline:
         faces_hi = 2 * j + 1
         pf = self._point(f_md)
         pL = self._point(L) if abs(L - self.total) >= 1e-9 * self.total else \
-            (self.t[-1], self.kappa[-1], self.phi[-1], self.w[-1], self.k2[-1], self.pos[-1])
+            (self.t[-1], self.kappa[-1], self.phi[-1], self.w[-1], self.k2[-1], self.pos[-1], self.phi_c[-1],
+             self.pc_cum[-1])
         t = np.vstack([self.t[2 * j], pL[0]])
         kap = np.vstack([self.kappa[2 * j], pL[1]])
-        phi_lo = np.vstack([self.phi[faces_lo[:m]], self.phi[faces_lo[m]], pf[2]])
-        phi_hi = np.vstack([self.phi[faces_hi[:m]], pf[2], pL[2]])
+        # G from phi without its knot jumps; the jumps are concentrated loads (pc, per EI) of their cell
+        phi_lo = np.vstack([self.phi_c[faces_lo[:m]], self.phi_c[faces_lo[m]], pf[6]])
+        phi_hi = np.vstack([self.phi_c[faces_hi[:m]], pf[6], pL[6]])
+        pc = np.concatenate([self.pc_cum[faces_hi[:m]], [pf[7], pL[7]]]) - \
+            np.concatenate([self.pc_cum[faces_lo[:m]], [self.pc_cum[faces_lo[m]], pf[7]]])
         w_lo = np.vstack([self.w[faces_lo[:m]], self.w[faces_lo[m]], pf[3]])
         w_hi = np.vstack([self.w[faces_hi[:m]], pf[3], pL[3]])
         k2_lo = np.concatenate([self.k2[faces_lo[:m]], [self.k2[faces_lo[m]], pf[4]]])
@@ -141,7 +147,7 @@ class Baseline:
         w = np.vstack([self.w[2 * j], pL[3]])
         pos = np.vstack([self.pos[2 * j], pL[5]])
         phi = np.vstack([self.phi[2 * j], pL[2]])
-        return dict(md=md, lo=lo, hi=hi, t=t, kappa=kap, w=w, G=G, Wp=Wp, kF=kF, tz=tz, pos=pos, phi=phi)
+        return dict(md=md, lo=lo, hi=hi, t=t, kappa=kap, w=w, G=G, Wp=Wp, kF=kF, tz=tz, pos=pos, phi=phi, pc=pc)
 
     # ------------------------------------------------------------------ one solve
     def solve(self, *, axial_velocity_m_per_s, rpm, mu=None, model="stiff", bit_depth_m=None,
@@ -190,6 +196,7 @@ class Baseline:
         A0 = -gam[:, None] * eperp + ei[:, None] * gr["G"]
         g = gam * gr["tz"]
         b = ei * gr["kF"]
+        P = ei * gr["pc"]  # concentrated wall force in each cell [N]: T and Q jump by its friction
 
         def contact(T, Q, i):
             B = A0[i] - T * kap[i] + Q * Wp[i]
@@ -206,6 +213,7 @@ class Baseline:
         Q_ = np.empty(n)
         X_ = np.empty(n)
         T, Q = -float(weight_on_bit_N), float(torque_on_bit_Nm)
+        T, Q = T + cax[-1] * P[-1], Q + crot[-1] * P[-1]
         X = contact(T, Q, n - 1)
         T_[-1], Q_[-1], X_[-1] = T, Q, X
         diverged = -1
@@ -217,6 +225,7 @@ class Baseline:
             Xp = contact(T - dh * dT1, Q - dh * dQ1, j)
             T = T - 0.5 * dh * (dT1 + (-g[j] + b[j] - cax[j] * Xp))
             Q = Q - 0.5 * dh * (dQ1 - crot[j] * Xp)
+            T, Q = T + cax[j] * P[j], Q + crot[j] * P[j]
             if not (-T < COMPRESSION_CAP_N) or Q != Q:  # helical lock-up: hold the last values above
                 T_[:i], Q_[:i], X_[:i] = T_[i], Q_[i], X_[i]
                 diverged = j

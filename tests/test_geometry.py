@@ -195,8 +195,9 @@ def test_total_turning_equals_the_sum_of_doglegs_on_volve_f4():
 def test_results_do_not_step_with_station_spacing():
     # The same minimum-curvature well surveyed at other spacings (stations added on the arcs,
     # tangents by spherical interpolation): Volve F-4 (intervals of 0.9 .. 183 m) densified to
-    # <= 60, 30 and 10 m.  Stations on an arc add no curvature change, so the axis is the same;
-    # at 10 m the transitions at the original stations are clamped to half an interval (< 5 m).
+    # <= 60, 30 and 10 m.  Stations on an arc add no curvature change, so the axis is the same
+    # curve and soft- and stiff-string results agree to rounding (the cubic spline through
+    # the station positions changed the torque by 0.4 % soft and 3 % stiff between these).
     from torquedrag.geometry.axis import densify_survey
     from torquedrag.geometry.io import read_survey_csv
 
@@ -207,9 +208,10 @@ def test_results_do_not_step_with_station_spacing():
         md, inc, azi = (sv.md_m, sv.inc_rad, sv.azi_rad) if sp is None else \
             densify_survey(sv.md_m, sv.inc_rad, sv.azi_rad, sp)
         prep = td.prepare(sc0.with_axis(axis_from_survey(Survey(md, inc, azi, "d"))), ds_m=2.0)
-        res[sp] = [td.solve(prep, operation=op, model="soft", profiles=False) for op in ("trip_out", "rotate")]
+        res[sp] = [td.solve(prep, operation=op, model=mdl, profiles=False)
+                   for op in ("trip_out", "rotate") for mdl in ("soft", "stiff")]
     base = res[None]
     for sp in (60.0, 30.0, 10.0):
-        tol = 1e-9 if sp > 10 else 1e-3
-        assert res[sp][0].hookload_N == pytest.approx(base[0].hookload_N, rel=tol)
-        assert res[sp][1].surface_torque_Nm == pytest.approx(base[1].surface_torque_Nm, rel=tol)
+        for r, b in zip(res[sp], base):
+            assert r.hookload_N == pytest.approx(b.hookload_N, rel=1e-9)
+            assert r.surface_torque_Nm == pytest.approx(b.surface_torque_Nm, rel=1e-8, abs=1e-6)

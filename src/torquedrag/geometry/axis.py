@@ -220,7 +220,7 @@ def _with_arc_length(ax: WellAxis, md_m) -> WellAxis:
 
 #: length [m] over which the smooth axis changes from one minimum-curvature arc to the next
 #: (centred on the station; shorter where the station's intervals are shorter than it)
-TRANSITION_LENGTH_m = 10.0
+TRANSITION_LENGTH_m = 30.0
 
 
 def axis_from_survey(survey: Survey, transition_length_m: float = TRANSITION_LENGTH_m) -> WellAxis:
@@ -232,8 +232,9 @@ def axis_from_survey(survey: Survey, transition_length_m: float = TRANSITION_LEN
     quintic Hermite pieces: at the zone's ends they have the arcs' position, tangent and
     curvature, at the station its minimum-curvature position, the *measured* tangent and the
     blended curvature of :func:`station_curvature`.  The axis is C2 (continuous curvature),
-    passes through every station with the survey's tangent, and does not depend on the
-    station spacing: stations added on an arc (no curvature jump) change nothing.  The
+    passes through every station with a curvature change with the survey's tangent (and
+    through the others, which lie on the arcs, where no transition covers them), and does
+    not depend on the station spacing: stations added on an arc change nothing.  The
     parameter is the survey MD, so the model's MD at every station is the survey's.
 
     A first station below MD 0 is tied to the surface by a station at MD 0 with
@@ -276,25 +277,37 @@ def axis_from_survey(survey: Survey, transition_length_m: float = TRANSITION_LEN
         kf = kf - (kf @ tf) * tf
         return pf, tf, kf
 
-    def add(u, p, tt, k):
-        if u > ku[-1] + 1e-9 * max(1.0, abs(u)):
-            ku.append(u); kp.append(p); kt.append(tt); kk.append(k)
-
     n = len(md)
-    for i in range(1, n):
-        if i == n - 1:
-            add(md[i], pos[i], t[i], end[-1])
-            break
+    corner = np.zeros(n, dtype=bool)
+    corner[0] = corner[-1] = True  # the ends bound the zones
+    for i in range(1, n - 1):
         L, R = end[i - 1], start[i]
         scale = max(np.linalg.norm(L), np.linalg.norm(R))
-        if np.linalg.norm(L - R) <= 1e-9 * scale + 1e-15 or half <= 0.0:
-            add(md[i], pos[i], t[i], 0.5 * (L + R))  # same arc on both sides: no transition
+        corner[i] = np.linalg.norm(L - R) > 1e-9 * scale + 1e-15 and half > 0.0
+    ci = np.flatnonzero(corner)
+    knots = {}  # u -> (p, t, kappa); zone knots win over plain stations
+    zones = []
+    for a_, c, b_ in zip(ci[:-2], ci[1:-1], ci[2:]):  # interior corner stations and their corner neighbours
+        hl = min(half, 0.5 * (md[c] - md[a_]))
+        hr = min(half, 0.5 * (md[b_] - md[c]))
+        ul, ur = md[c] - hl, md[c] + hr
+        jl = int(np.clip(np.searchsorted(md, ul, side="right") - 1, 0, n - 2))
+        jr = int(np.clip(np.searchsorted(md, ur, side="right") - 1, 0, n - 2))
+        knots[ul] = on_arc(jl, (ul - md[jl]) / dmd[jl])
+        knots[md[c]] = (pos[c], t[c], kst[c])
+        knots[ur] = on_arc(jr, (ur - md[jr]) / dmd[jr])
+        zones.append((ul, ur))
+    for i in range(n):  # stations on an arc (no curvature change) outside the zones, and the ends
+        if corner[i] and 0 < i < n - 1:
             continue
-        hl = min(half, 0.5 * dmd[i - 1])
-        hr = min(half, 0.5 * dmd[i])
-        add(md[i] - hl, *on_arc(i - 1, 1.0 - hl / dmd[i - 1]))
-        add(md[i], pos[i], t[i], kst[i])
-        add(md[i] + hr, *on_arc(i, hr / dmd[i]))
+        if any(zl < md[i] < zr for zl, zr in zones):
+            continue  # a station added on the arc inside a transition: the arc tells nothing new
+        k = start[0] if i == 0 else (end[-1] if i == n - 1 else 0.5 * (end[i - 1] + start[i]))
+        knots.setdefault(md[i], (pos[i], t[i], k))
+    for u in sorted(knots):
+        if u > ku[-1] + 1e-9 * max(1.0, abs(u)):
+            p_, t_, k_ = knots[u]
+            ku.append(u); kp.append(p_); kt.append(t_); kk.append(k_)
     ku = np.array(ku)
     pp = quintic_hermite(ku, np.array(kp), np.array(kt), np.array(kk))
     ax = WellAxis(pp, ku, ku.copy(), tie, survey.source)

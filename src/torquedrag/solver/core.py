@@ -44,6 +44,7 @@ class NodeCoefficients:
     Ww: np.ndarray
     fhel: np.ndarray
     hc: np.ndarray
+    pc: np.ndarray          # concentrated wall force in each node's cell [N] (stiff string)
     # kept for profiles and checks
     fsin: np.ndarray
     fhel_crit: np.ndarray
@@ -104,7 +105,7 @@ def coefficients(sg: StringGrid, string: DrillString, hole: Hole, fluid: Fluid, 
     return NodeCoefficients(
         md=sg.md_m, g=gam * sg.tz, b=ei * sg.kF, cax=mu * sa, crot=mu * r * sr,
         aa=_dot(A0, A0), ak=_dot(A0, kap), aW=_dot(A0, Wp), kk=_dot(kap, kap), WW=_dot(Wp, Wp),
-        kW=_dot(kap, Wp), aw=_dot(A0, w), Ww=_dot(Wp, w), fhel=fhel_k, hc=hc,
+        kW=_dot(kap, Wp), aw=_dot(A0, w), Ww=_dot(Wp, w), fhel=fhel_k, hc=hc, pc=ei * sg.pc,
         fsin=fsin, fhel_crit=fhel, od=od, idm=idm, E=E, yld=yld,
         gamma=gam, mu=mu, radius=r, share_ax=sa, A0=A0)
 
@@ -115,7 +116,7 @@ def run_march(c: NodeCoefficients, weight_on_bit_N: float, torque_on_bit_Nm: flo
     T = np.empty(n)
     Q = np.empty(n)
     X = np.empty(n)
-    status = march(c.md, c.g, c.b, c.cax, c.crot, c.aa, c.ak, c.aW, c.kk, c.WW, c.kW, c.aw, c.Ww, c.fhel, c.hc,
+    status = march(c.md, c.g, c.b, c.cax, c.crot, c.aa, c.ak, c.aW, c.kk, c.WW, c.kW, c.aw, c.Ww, c.fhel, c.hc, c.pc,
                    -float(weight_on_bit_N), float(torque_on_bit_Nm), T, Q, X)
     if not (np.isfinite(T).all() and np.isfinite(Q).all() and np.isfinite(X).all()):
         raise SolverError("the march produced non-finite forces: check the geometry and inputs")
@@ -138,7 +139,8 @@ def _table_coefficients(coef: np.ndarray, sg: StringGrid, model: str) -> NodeCoe
     return NodeCoefficients(
         md=coef[kn.C_MD], g=coef[kn.C_G], b=coef[kn.C_B], cax=coef[kn.C_CAX], crot=coef[kn.C_CROT],
         aa=coef[kn.C_AA], ak=coef[kn.C_AK], aW=coef[kn.C_AW], kk=coef[kn.C_KK], WW=coef[kn.C_WW], kW=coef[kn.C_KW],
-        aw=coef[kn.C_AWW], Ww=coef[kn.C_WWW], fhel=coef[kn.C_FHEL], hc=coef[kn.C_HC], fsin=coef[kn.C_FSIN],
+        aw=coef[kn.C_AWW], Ww=coef[kn.C_WWW], fhel=coef[kn.C_FHEL], hc=coef[kn.C_HC], pc=coef[kn.C_PC],
+        fsin=coef[kn.C_FSIN],
         fhel_crit=coef[kn.C_FHELC], od=coef[kn.C_OD], idm=coef[kn.C_ID], E=coef[kn.C_E], yld=coef[kn.C_YLD],
         gamma=coef[kn.C_GAM], mu=coef[kn.C_MU], radius=coef[kn.C_R], share_ax=coef[kn.C_SA], A0=A0)
 

@@ -65,6 +65,7 @@ class StringGrid:
     phi: np.ndarray        # (n, 3) point values, for torsion output [1/m2]
     tvd_m: np.ndarray      # (n,)
     pos_m: np.ndarray      # (n, 3)
+    pc: np.ndarray         # (n,)   concentrated wall force per EI in the cell [1/m2]
 
     @property
     def n(self) -> int:
@@ -89,6 +90,9 @@ class AxisGrid:
     Wp: np.ndarray
     kF: np.ndarray
     tz: np.ndarray
+    phi_c: np.ndarray = None    # (2J+1, 3) phi with its knot jumps taken out (continuous)
+    pc_cum: np.ndarray = None   # (2J+1,) cumulative |knot jump of phi| from MD 0 [1/m2]
+    pc: np.ndarray = None       # (J+1,) concentrated wall force per EI in each node's cell [1/m2]
     # derived once in __post_init__ (kernel layouts): half-grid table, node dot products
     half: np.ndarray = field(default=None, repr=False)
     node_dots: np.ndarray = field(default=None, repr=False)
@@ -103,6 +107,8 @@ class AxisGrid:
             half[:, kn.H_K2] = self.k2
             half[:, kn.H_POS:kn.H_POS + 3] = self.pos_m
             half[:, kn.H_S] = self.s_m
+            half[:, kn.H_PHIC:kn.H_PHIC + 3] = self.phi_c
+            half[:, kn.H_PC] = self.pc_cum
             half.setflags(write=False)
             object.__setattr__(self, "half", half)
         if self.node_dots is None:
@@ -119,7 +125,16 @@ class AxisGrid:
             raise InputError("solver", "ds_m", ds_m, f"gives {J} cells over {total:.0f} m; use a spacing >= {total / 200000:.3g} m")
         h = total / J
         s = np.linspace(0.0, total, 2 * J + 1)
-        t, kap, phi = axis.frame(s)
+        # knots of the axis: phi jumps there (a concentrated wall force EI * jump); a grid point
+        # on a knot takes the value just below it, so each jump falls inside one cell (lo, hi]
+        kmd, kjump = axis.phi_jumps()
+        inside = (kmd > 0.0) & (kmd < total)
+        kmd, kjump = kmd[inside], kjump[inside]
+        se = s.copy()
+        if kmd.size:
+            near = np.abs(s[:, None] - kmd[None, :]).min(axis=1) < 1e-7 * max(1.0, total)
+            se[near] -= 1e-6
+        t, kap, phi = axis.frame(se)
         pos = axis.position_m(s)
         w = np.cross(t, kap)
         k2 = np.einsum("ij,ij->i", kap, kap)
@@ -127,11 +142,24 @@ class AxisGrid:
         lo = np.concatenate([[0], np.arange(1, 2 * J, 2)])       # lower face index per node
         hi = np.concatenate([np.arange(1, 2 * J, 2), [2 * J]])   # upper face index per node
         width = s[hi] - s[lo]
-        G = _perp((phi[hi] - phi[lo]) / width[:, None], node_t)
+        # knot jumps made normal to the tangent there: their magnitudes are the concentrated loads
+        if kmd.size:
+            tk, _, _ = axis.frame(kmd)
+            kj = _perp(kjump, tk)
+            below = np.searchsorted(kmd, se, side="right")  # knots at or above each grid point
+            cum_j = np.vstack([np.zeros(3), np.cumsum(kjump, axis=0)])[below]
+            pc_cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(kj, axis=1))])[below]
+        else:
+            cum_j = np.zeros_like(phi)
+            pc_cum = np.zeros(len(s))
+        phi_c = phi - cum_j
+        pc = pc_cum[hi] - pc_cum[lo]
+        G = _perp((phi_c[hi] - phi_c[lo]) / width[:, None], node_t)
         Wp = _perp((w[hi] - w[lo]) / width[:, None], node_t)
         kF = -0.5 * (k2[hi] - k2[lo]) / width
         tz = (pos[hi, 2] - pos[lo, 2]) / width
-        arrs = dict(s_m=s, t=t, kappa=kap, phi=phi, w=w, k2=k2, pos_m=pos, G=G, Wp=Wp, kF=kF, tz=tz)
+        arrs = dict(s_m=s, t=t, kappa=kap, phi=phi, w=w, k2=k2, pos_m=pos, G=G, Wp=Wp, kF=kF, tz=tz,
+                    phi_c=phi_c, pc_cum=pc_cum, pc=pc)
         for a in arrs.values():
             a.setflags(write=False)
         return cls(axis=axis, h_m=h, **arrs)
@@ -181,6 +209,9 @@ class AxisGrid:
         tz = np.empty(n)
         tz[:m] = nd[:m, kn.N_TZ]
         tz[m:] = e[:, kn.E_TZ]
+        pc = np.empty(n)
+        pc[:m] = nd[:m, kn.N_PC]
+        pc[m:] = e[:, kn.E_PC]
         md = np.empty(n)
         md[:m + 1] = np.arange(m + 1) * self.h_m
         md[-1] = L
@@ -191,7 +222,7 @@ class AxisGrid:
         hi[m] = e[0, kn.E_HI]
         hi[-1] = L
         return StringGrid(md_m=md, cell_lo_m=lo, cell_hi_m=hi, t=t, kappa=kap, w=w, G=G, Wp=Wp,
-                          kF=kF, tz=tz, phi=phi, tvd_m=pos[:, 2].copy(), pos_m=pos)
+                          kF=kF, tz=tz, phi=phi, tvd_m=pos[:, 2].copy(), pos_m=pos, pc=pc)
 
 
 def _node_dots(g: AxisGrid) -> np.ndarray:
@@ -219,5 +250,6 @@ def _node_dots(g: AxisGrid) -> np.ndarray:
     out[:, kn.N_WPW] = d(g.Wp, w)
     inc = np.arctan2(np.hypot(t[:, 0], t[:, 1]), t[:, 2])
     out[:, kn.N_SINC] = np.abs(np.sin(inc))
+    out[:, kn.N_PC] = g.pc
     out.setflags(write=False)
     return out

@@ -162,9 +162,12 @@ def _total(T, Q, i, aa, ak, aW, kk, WW, kW, aw, Ww, crot, fhel, hc):
 
 
 @_jit
-def march(md, g, b, cax, crot, aa, ak, aW, kk, WW, kW, aw, Ww, fhel, hc, T_bit, Q_bit, T_out, Q_out, X_out):
+def march(md, g, b, cax, crot, aa, ak, aW, kk, WW, kW, aw, Ww, fhel, hc, pc, T_bit, Q_bit, T_out, Q_out, X_out):
     """Integrate from the bit (last node) to the surface (node 0); fills T_out, Q_out, X_out.
 
+    ``pc`` [N]: the concentrated wall force in each node's cell (stiff string: EI times the
+    jumps of phi at the axis's knots); its friction makes T and Q jump at the node, by
+    cax * pc and crot * pc (T_out, Q_out hold the values above the node's load).
     Returns -1, or the node index where the compression exceeded COMPRESSION_CAP_N (the
     nodes above it then hold the values reached there).
     """
@@ -172,6 +175,8 @@ def march(md, g, b, cax, crot, aa, ak, aW, kk, WW, kW, aw, Ww, fhel, hc, T_bit, 
     T = T_bit
     Q = Q_bit
     i = n - 1
+    T += cax[i] * pc[i]
+    Q += crot[i] * pc[i]
     X = _total(T, Q, i, aa, ak, aW, kk, WW, kW, aw, Ww, crot, fhel, hc)
     T_out[i] = T
     Q_out[i] = Q
@@ -188,6 +193,8 @@ def march(md, g, b, cax, crot, aa, ak, aW, kk, WW, kW, aw, Ww, fhel, hc, T_bit, 
         dQ2 = -crot[j] * Xp
         T = T - 0.5 * h * (dT1 + dT2)
         Q = Q - 0.5 * h * (dQ1 + dQ2)
+        T += cax[j] * pc[j]
+        Q += crot[j] * pc[j]
         if not (-T < COMPRESSION_CAP_N) or not (Q == Q):
             for k in range(j, -1, -1):
                 T_out[k] = T_out[j + 1]
@@ -203,9 +210,13 @@ def march(md, g, b, cax, crot, aa, ak, aW, kk, WW, kW, aw, Ww, fhel, hc, T_bit, 
 
 # ----------------------------------------------------------------------------- the bit's two cells
 # columns of the half-grid table AxisGrid.half (one row per half-grid point, MD step h/2)
-H_T, H_K, H_PHI, H_W, H_K2, H_POS, H_S, H_COLS = 0, 3, 6, 9, 12, 13, 16, 17
+# H_PHIC: phi with its jumps at the axis's knots taken out (continuous; face differences give the
+# distributed part of G); H_PC: cumulative |jump of phi| [1/m2] from MD 0 (a step at each knot,
+# so EI times its difference over a cell is the concentrated wall force in that cell [N])
+H_T, H_K, H_PHI, H_W, H_K2, H_POS, H_S, H_PHIC, H_PC, H_COLS = 0, 3, 6, 9, 12, 13, 16, 17, 20, 21
 # columns of the end-cell table filled by bit_end (row 0: node m, row 1: the bit)
-E_T, E_K, E_W, E_PHI, E_POS, E_G, E_WP, E_KF, E_TZ, E_LO, E_HI, E_MD, E_COLS = 0, 3, 6, 9, 12, 15, 18, 21, 22, 23, 24, 25, 26
+E_T, E_K, E_W, E_PHI, E_POS, E_G, E_WP, E_KF, E_TZ, E_LO, E_HI, E_MD, E_PC, E_COLS = \
+    0, 3, 6, 9, 12, 15, 18, 21, 22, 23, 24, 25, 26, 27
 
 
 def bit_cell(L: float, h: float) -> int:
@@ -228,7 +239,9 @@ def _interp_point(half, x, hh, out):
     """Point quantities at MD x [m] from the half grid (linear; Hermite for the position).
 
     out[0:3] t (unit), out[3:6] kappa and out[6:9] phi (both made normal to t), out[9:12]
-    w = t x kappa, out[12] |kappa|^2, out[13:16] position.
+    w = t x kappa, out[12] |kappa|^2, out[13:16] position, out[16] x, out[17:20] phi without
+    its knot jumps (linear), out[20] the cumulative concentrated load per EI (linear): the
+    columns of the half grid (H_*).
     """
     npts = half.shape[0]
     q = int(x / hh)
@@ -268,6 +281,10 @@ def _interp_point(half, x, hh, out):
     for k in range(3):
         out[13 + k] = (h00 * half[q, H_POS + k] + h10 * (half[q, k] * hh)
                        + h01 * half[q + 1, H_POS + k] + h11 * (half[q + 1, k] * hh))
+    out[H_S] = x
+    for k in range(3):
+        out[H_PHIC + k] = g * half[q, H_PHIC + k] + f * half[q + 1, H_PHIC + k]
+    out[H_PC] = g * half[q, H_PC] + f * half[q + 1, H_PC]
 
 
 @_jit
@@ -279,12 +296,12 @@ def bit_end(half, h, L, total, m, e):
     """
     hh = 0.5 * h
     f_md = 0.5 * (m * h + L)
-    pf = np.empty(16)
-    pL = np.empty(16)
+    pf = np.empty(H_COLS)
+    pL = np.empty(H_COLS)
     _interp_point(half, f_md, hh, pf)
     last = half.shape[0] - 1
     if abs(L - total) < 1e-9 * total:  # exact end point when the bit is at TD
-        for k in range(16):
+        for k in range(H_COLS):
             pL[k] = half[last, k]
     else:
         _interp_point(half, L, hh, pL)
@@ -310,8 +327,8 @@ def bit_end(half, h, L, total, m, e):
     e[1, E_LO] = f_md
     e[1, E_HI] = L
     e[1, E_MD] = L
-    lower = np.empty(16)
-    for k in range(16):
+    lower = np.empty(H_COLS)
+    for k in range(H_COLS):
         lower[k] = half[q, k]
     for r in range(2):  # cell of node m: [lo, f]; the bit's: [f, L]
         up = pf if r == 0 else pL
@@ -319,7 +336,7 @@ def bit_end(half, h, L, total, m, e):
         width = f_md - lo if r == 0 else L - f_md
         tx, ty, tz = e[r, E_T], e[r, E_T + 1], e[r, E_T + 2]
         for v in range(2):  # G from phi, Wp from w: face differences made normal to t
-            ca = H_PHI if v == 0 else H_W
+            ca = H_PHIC if v == 0 else H_W
             ce = E_G if v == 0 else E_WP
             vx = (up[ca] - dn[ca]) / width
             vy = (up[ca + 1] - dn[ca + 1]) / width
@@ -330,18 +347,20 @@ def bit_end(half, h, L, total, m, e):
             e[r, ce + 2] = vz - d * tz
         e[r, E_KF] = -0.5 * (up[H_K2] - dn[H_K2]) / width
         e[r, E_TZ] = (up[H_POS + 2] - dn[H_POS + 2]) / width
+        e[r, E_PC] = up[H_PC] - dn[H_PC]
 
 
 # ----------------------------------------------------------------------------- assembly + march
 # columns of AxisGrid.node_dots (one row per grid node): cell averages tz, kF, then dot
 # products of e_perp = e_z - t_z t (E), G, kappa (K), Wp, w; |sin(inclination)|
+# N_PC: concentrated wall force per EI in the cell [1/m2] (sum of |jumps of phi| at knots in it)
 (N_TZ, N_KF, N_EE, N_EG, N_GG, N_EK, N_GK, N_EWP, N_GWP, N_KK, N_WPWP, N_KWP, N_EW, N_GW, N_WPW, N_SINC,
- N_ROWS) = range(17)
+ N_PC, N_ROWS) = range(18)
 # rows of the coefficient table filled by solve_string (one column per string node); the
 # march coefficients C_G .. C_HC are march()'s arguments; C_GAM .. C_YLD are the section
 # properties in the order of the section table's S_GAM .. S_YLD
 (C_MD, C_LO, C_HI, C_G, C_B, C_CAX, C_CROT, C_AA, C_AK, C_AW, C_KK, C_WW, C_KW, C_AWW, C_WWW, C_FHEL, C_HC,
- C_FSIN, C_FHELC, C_MU, C_SA, C_DEN, C_IDEN, C_GAM, C_R, C_EI, C_OD, C_ID, C_E, C_YLD, C_ROWS) = range(31)
+ C_FSIN, C_FHELC, C_MU, C_SA, C_DEN, C_IDEN, C_GAM, C_R, C_EI, C_OD, C_ID, C_E, C_YLD, C_PC, C_ROWS) = range(32)
 # columns of the section table (one row per section, from the bit up)
 S_LEN, S_GAM, S_R, S_EI, S_OD, S_ID, S_E, S_YLD, S_COLS = range(9)
 _N_PROPS_FAST = 3   # gamma, contact radius, EI: all a solve without profiles needs
@@ -422,6 +441,7 @@ def _end_dots(e, ed):
         ed[r, N_GW] = gx * wx + gy * wy + gz * wz
         ed[r, N_WPW] = px * wx + py * wy + pz * wz
         ed[r, N_SINC] = abs(math.sin(math.atan2(math.hypot(tx, ty), tz)))
+        ed[r, N_PC] = e[r, E_PC]
 
 
 @_jit
@@ -608,12 +628,16 @@ def solve_string(half, nodes, h, L, total, m, strg, fric, hole_d, a, omega, vreg
             coef[C_FSIN, j] = vert_sin if vert_sin > dp else dp
         coef[C_FHEL, j] = fhel_k
         coef[C_HC, j] = hc_k
+        pc_j = ei * g[N_PC]  # concentrated wall force in the cell [N] (0 for the soft string)
+        coef[C_PC, j] = pc_j
         cax_j = cax
         crot_j = crot
         # ---- march one cell (the loop of march(), from node i = j + 1 to j)
         if status >= 0:
             continue  # diverged: only the coefficients are still needed
         if j == n - 1:
+            T += cax_j * pc_j
+            Q += crot_j * pc_j
             X = _contact_inv(T, Q, aa, ak, aW, kk, WW, kW, aw, Ww, crot, den, iden)
             if -T > fhel_k:
                 X += hc_k * T * T
@@ -625,8 +649,8 @@ def solve_string(half, nodes, h, L, total, m, strg, fric, hole_d, a, omega, vreg
             Xp = _contact_inv(Tp, Q + dh * dQ1, aa, ak, aW, kk, WW, kW, aw, Ww, crot, den, iden)
             if -Tp > fhel_k:
                 Xp += hc_k * Tp * Tp
-            T = T + 0.5 * dh * (dT1 + (-g_j + b_j - cax_j * Xp))
-            Q = Q + 0.5 * dh * (dQ1 - crot_j * Xp)
+            T = T + 0.5 * dh * (dT1 + (-g_j + b_j - cax_j * Xp)) + cax_j * pc_j
+            Q = Q + 0.5 * dh * (dQ1 - crot_j * Xp) + crot_j * pc_j
             if not (-T < COMPRESSION_CAP_N) or not (Q == Q):
                 for k in range(j, -1, -1):
                     T_out[k] = T_out[j + 1]

@@ -94,4 +94,5 @@ def solve(scenario: Scenario | Prepared, *, operation: str | None = None, nu: fl
     return solve_on_grid(prep.grid, sc.string, hole, sc.fluid, motion, model=mdl, bit_depth_m=depth,
                          weight_on_bit_N=wob, torque_on_bit_Nm=tob, block_weight_N=sc.block_weight_N,
                          v_reg_m_per_s=sc.model.velocity_regularization_m_per_s, notes=notes,
-                         profiles=profiles, rig_limits=sc.tables.get("rig_limits", {}))
+                         profiles=profiles, rig_limits=sc.tables.get("rig_limits", {}),
+                         joint_length_m=sc.tables.get("joint_length_m", 9.144))

@@ -122,6 +122,10 @@ class _Table:
                              f"unknown key '{self._k(extra[0])}'; known keys: {', '.join(sorted(self.used))}")
 
 
+#: drill-pipe joint length for the side force per tool joint [m] (range 2, 30 ft)
+DEFAULT_JOINT_LENGTH_m = 9.144
+
+
 def _resolve(base: Path | None, p: str) -> Path:
     q = Path(p)
     if not q.is_absolute() and base is not None:
@@ -207,6 +211,7 @@ def parse_scenario(data: dict, where: str, base: Path | None) -> Scenario:
     axis = _trajectory(root.sub("trajectory", required=True), base)
     st = root.sub("string", required=True)
     rows = st.get("section", list, required=True)
+    joint_m = check_positive(where, "string.joint_length_m", st.get("joint_length_m", float, DEFAULT_JOINT_LENGTH_m))
     st.done()
     if not rows:
         raise InputError(where, "string.section", rows, "expected at least one [[string.section]] (from the bit up)")
@@ -282,7 +287,7 @@ def parse_scenario(data: dict, where: str, base: Path | None) -> Scenario:
             if v is not None:
                 rig_limits[key] = check_positive(where, f"rig.{key}", v)
         rig.done()
-    tables = {"rig_limits": rig_limits}
+    tables = {"rig_limits": rig_limits, "joint_length_m": joint_m}
     for key in RAW_TABLES:
         if key in root.data:
             root.get(key, dict)

@@ -171,7 +171,8 @@ def solve_on_grid(grid: AxisGrid, string: DrillString, hole: Hole, fluid: Fluid,
                   model: str = "stiff", bit_depth_m: float | None = None, weight_on_bit_N: float = 0.0,
                   torque_on_bit_Nm: float = 0.0, block_weight_N: float = 0.0,
                   v_reg_m_per_s: float = 1e-3, notes: tuple[str, ...] = (),
-                  profiles: bool = True, rig_limits: dict | None = None, buckling: bool = True) -> TDResult:
+                  profiles: bool = True, rig_limits: dict | None = None, buckling: bool = True,
+                  joint_length_m: float = 9.144) -> TDResult:
     """Solve Eq. (21) from the bit (F_t = -WOB, torque = TOB) to the surface.
 
     With ``profiles`` the engineering checks (buckling, strength, lock-up) are evaluated
@@ -205,8 +206,16 @@ def solve_on_grid(grid: AxisGrid, string: DrillString, hole: Hole, fluid: Fluid,
         xmax = float(np.nanmax(X)) if np.isfinite(X).any() else float("nan")
     limits = rig_limits or {}
     hook = float(T[0] + block_weight_N)
+    jmax = pmax = float("nan")
     if profiles:
         prof = _profiles(sg, c, T, Q, X, stiff=model == "stiff")
+        jtop, jf = joint_side_forces(sg.cell_lo_m, sg.cell_hi_m, sg.md_m, X, c.pc, L, joint_length_m)
+        pcN = np.array(c.pc, dtype=float)
+        for k, v in (("point_load_N", pcN), ("joint_top_md_m", jtop), ("joint_side_force_N", jf)):
+            v.setflags(write=False)
+            object.__setattr__(prof, k, v)
+        jmax = float(np.nanmax(jf)) if np.isfinite(jf).any() else float("nan")
+        pmax = float(pcN.max()) if pcN.size else 0.0
         checks, extra = evaluate(sg.md_m, T, Q, prof.curvature_1_per_m, section_od_m=c.od, section_id_m=c.idm,
                                  section_E_Pa=c.E, section_yield_Pa=c.yld, fsin_N=c.fsin, fhel_N=c.fhel_crit,
                                  hcoef=c.hc, motion=motion, hookload_N=hook, surface_torque_Nm=float(Q[0]),
@@ -228,7 +237,33 @@ def solve_on_grid(grid: AxisGrid, string: DrillString, hole: Hole, fluid: Fluid,
         surface_axial_force_N=float(T[0]), hookload_N=hook,
         block_weight_N=float(block_weight_N), surface_torque_Nm=float(Q[0]),
         weight_on_bit_N=float(weight_on_bit_N), torque_on_bit_Nm=float(torque_on_bit_Nm),
-        max_contact_force_N_per_m=xmax, profiles=prof, notes=tuple(notes))
+        max_contact_force_N_per_m=xmax, profiles=prof, notes=tuple(notes),
+        max_joint_side_force_N=jmax, max_point_load_N=pmax)
+
+
+def joint_side_forces(lo_m, hi_m, md_m, X_N_per_m, point_N, bit_md_m, joint_length_m):
+    """Side force per tool joint [N]: the contact force integrated over each joint plus the
+    concentrated loads in it (the quantity engineers compare with a tool joint's side-load limit).
+
+    Joints of ``joint_length_m`` [m] from the bit up (the top one may be shorter); the contact
+    force is piecewise constant over the node cells [lo, hi]; a concentrated load belongs to the
+    joint holding its node.  Returns (MD of each joint's top [m], force [N]), surface to bit.
+    """
+    Lj = float(joint_length_m)
+    L = float(bit_md_m)
+    nj = max(1, int(np.ceil(L / Lj - 1e-9)))
+    tops = np.maximum(L - Lj * np.arange(nj, 0, -1), 0.0)  # surface .. bit
+    edges = np.append(tops, L)
+    X = np.asarray(X_N_per_m, dtype=float)
+    Xf = np.where(np.isfinite(X), X, np.nan)
+    # cumulative integral of X at the cell edges (cells are contiguous: lo[i+1] = hi[i])
+    cum = np.concatenate([[0.0], np.cumsum(Xf * (np.asarray(hi_m) - np.asarray(lo_m)))])
+    xe = np.append(np.asarray(lo_m, dtype=float), float(hi_m[-1]))
+    dist = np.diff(np.interp(edges, xe, cum))
+    j = np.clip(np.searchsorted(edges, np.asarray(md_m), side="right") - 1, 0, nj - 1)
+    conc = np.zeros(nj)
+    np.add.at(conc, j, np.asarray(point_N, dtype=float))
+    return tops, dist + conc
 
 
 def _profiles(sg: StringGrid, c: NodeCoefficients, T, Q, X, *, stiff: bool) -> Profiles:

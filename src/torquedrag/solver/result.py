@@ -25,6 +25,14 @@ class Profiles:
     position_m: np.ndarray               # (n, 3) north, east, TVD
     # filled by the engineering checks
     extra: dict = field(default_factory=dict)
+    #: concentrated wall force [N] in each node's cell (stiff string: EI x the jump of the
+    #: curvature derivative at the axis's knots); not part of contact_force_N_per_m
+    point_load_N: np.ndarray = None
+    #: side force per tool joint [N]: contact force integrated over each joint plus the point
+    #: loads in it, joints of ``joint_length_m`` from the bit up; MD of each joint's top (its
+    #: tool joint), surface to bit
+    joint_top_md_m: np.ndarray = None
+    joint_side_force_N: np.ndarray = None
 
     def __post_init__(self):
         for k, v in self.__dict__.items():
@@ -51,12 +59,16 @@ class TDResult:
     surface_torque_Nm: float
     weight_on_bit_N: float
     torque_on_bit_Nm: float
-    max_contact_force_N_per_m: float
+    max_contact_force_N_per_m: float    # distributed contact force only (per metre)
     profiles: Profiles
     notes: tuple[str, ...] = ()
     checks: "object | None" = None
     lock_up: bool = False
     lock_up_reason: str = ""
+    #: largest side force per tool joint [N] (profiles only, else nan)
+    max_joint_side_force_N: float = float("nan")
+    #: largest concentrated wall force [N] (profiles only, else nan)
+    max_point_load_N: float = float("nan")
 
     def summary(self) -> dict:
         """Scalars as a JSON-ready dict (SI units in the keys)."""
@@ -76,6 +88,8 @@ class TDResult:
             "weight_on_bit_N": self.weight_on_bit_N,
             "torque_on_bit_Nm": self.torque_on_bit_Nm,
             "max_contact_force_N_per_m": self.max_contact_force_N_per_m,
+            "max_joint_side_force_N": self.max_joint_side_force_N,
+            "max_point_load_N": self.max_point_load_N,
             "lock_up": self.lock_up,
             "lock_up_reason": self.lock_up_reason,
             "notes": list(self.notes),

@@ -281,12 +281,13 @@ def test_drilling_lock_up_when_weight_cannot_reach_the_bit():
 
 
 def test_bit_depth_at_survey_td_is_accepted():
-    # The model's TD is the spline arc length (a few mm short of the survey's last MD);
-    # the survey's TD as bit depth must work, in the API and in a scenario.
+    # The model's TD is the survey's TD (issue 14 item 9: not the smoothed axis's arc length,
+    # which differs by < 1 mm here); the survey's TD as bit depth works, in the API and in a scenario.
     sc = td.load_scenario(HORIZONTAL)
-    assert sc.axis.total_md_m < 4050.0
+    assert sc.axis.total_md_m == 4050.0
+    assert abs(sc.axis.knots_arc_m[-1] - 4050.0) < 0.01
     r = td.solve(sc, bit_depth_m=4050.0)
-    assert r.bit_depth_m == pytest.approx(sc.axis.total_md_m)
+    assert r.bit_depth_m == 4050.0
     with pytest.raises(td.InputError, match="bit_depth_m"):
         td.solve(sc, bit_depth_m=4051.0)
 

@@ -7,7 +7,8 @@ from .errors import InputError, check_finite
 from .scenario import Scenario
 from .solver.core import MODELS, solve_on_grid
 from .solver.grid import AxisGrid
-from .solver.motion import OPERATIONS, Motion
+from .solver.motion import ON_BOTTOM, OPERATIONS, Motion
+from .string.hole import FrictionProfile
 from .solver.result import TDResult
 
 
@@ -25,24 +26,38 @@ def prepare(scenario: Scenario, ds_m: float | None = None) -> Prepared:
 
 
 def motion_for(scenario: Scenario, operation: str | None = None, nu: float | None = None,
-               axial_velocity_m_per_s: float | None = None, rpm: float | None = None) -> Motion:
+               axial_velocity_m_per_s: float | None = None, rpm: float | None = None,
+               rop_m_per_h: float | None = None) -> Motion:
     """The motion ``solve`` uses: explicit arguments override the scenario's operation."""
     op = scenario.operation
     opname = operation or op.type
     if opname not in OPERATIONS:
         raise InputError("solve", "operation", opname, f"expected one of {', '.join(OPERATIONS)}")
-    explicit = nu is not None or axial_velocity_m_per_s is not None or rpm is not None
-    if explicit:
-        return Motion.for_operation(opname, r_ref_m=scenario.string.sections[-1].contact_radius_m, nu=nu,
-                                    axial_velocity_m_per_s=axial_velocity_m_per_s, rpm=rpm)
+    r_ref = scenario.string.sections[-1].contact_radius_m
+    explicit = nu is not None or axial_velocity_m_per_s is not None or rpm is not None or rop_m_per_h is not None
     same_op = operation is None or operation == op.type
+    if explicit:
+        kw = dict(nu=nu, axial_velocity_m_per_s=axial_velocity_m_per_s, rpm=rpm, rop_m_per_h=rop_m_per_h)
+        # drilling scenario, drill/slide asked: what is not given (ROP, rpm) stays the scenario's
+        if opname in ON_BOTTOM and op.type in ON_BOTTOM and nu is None and op.nu is None:
+            if rpm is None and opname == "drill" and op.rpm is not None:
+                kw["rpm"] = op.rpm
+            if axial_velocity_m_per_s is None and rop_m_per_h is None:
+                kw["rop_m_per_h"] = op.rop_m_per_h
+                kw["axial_velocity_m_per_s"] = op.axial_velocity_m_per_s
+                sliding = opname == "slide" or kw["rpm"] == 0
+                if sliding and not (op.rop_m_per_h or op.axial_velocity_m_per_s):
+                    # a rotating scenario drilling at zero ROP: sliding takes the default ROP
+                    kw["rop_m_per_h"] = kw["axial_velocity_m_per_s"] = None
+        return Motion.for_operation(opname, r_ref_m=r_ref, **kw)
     if same_op:
-        return Motion.for_operation(opname, r_ref_m=scenario.string.sections[-1].contact_radius_m, nu=op.nu,
-                                    axial_velocity_m_per_s=op.axial_velocity_m_per_s, rpm=op.rpm)
+        return Motion.for_operation(opname, r_ref_m=r_ref, nu=op.nu, axial_velocity_m_per_s=op.axial_velocity_m_per_s,
+                                    rpm=op.rpm, rop_m_per_h=op.rop_m_per_h)
     # another operation than the scenario's.  Tripping scenarios lend their speeds (nu, or axial
     # speed and rpm: a rotating trip) to the other trip; any scenario lends a positive rpm to
     # rotate/drill.  A rotating or drilling scenario does NOT make the trips rotate: they are
     # plain pick-up/slack-off at the default trip speed (what a broomstick chart means).
+    # drill and slide lend each other their ROP.
     kw = {}
     if opname in ("trip_out", "trip_in"):
         if op.type in ("trip_out", "trip_in"):
@@ -53,45 +68,110 @@ def motion_for(scenario: Scenario, operation: str | None = None, nu: float | Non
                     kw["axial_velocity_m_per_s"] = op.axial_velocity_m_per_s
                 if op.rpm is not None:
                     kw["rpm"] = op.rpm
-    elif op.rpm is not None and op.rpm > 0:
+    elif opname != "slide" and op.rpm is not None and op.rpm > 0:
         kw["rpm"] = op.rpm
-    return Motion.for_operation(opname, r_ref_m=scenario.string.sections[-1].contact_radius_m, **kw)
+    if opname in ON_BOTTOM and op.type in ON_BOTTOM:
+        if op.rop_m_per_h is not None:
+            kw["rop_m_per_h"] = op.rop_m_per_h
+        elif op.axial_velocity_m_per_s:
+            kw["axial_velocity_m_per_s"] = op.axial_velocity_m_per_s
+    return Motion.for_operation(opname, r_ref_m=r_ref, **kw)
+
+
+#: friction zones ``solve(friction=..., friction_zone=...)`` can replace
+FRICTION_ZONES = ("all", "open", "cased")
+
+
+def friction_for_zone(profile: FrictionProfile, shoe_md_m: float | None, mu: float, zone: str = "all",
+                      where: str = "solve") -> FrictionProfile:
+    """``profile`` with the friction factor of ``zone`` replaced by ``mu``.
+
+    all: every interval; open: the open hole below ``shoe_md_m`` (the cased values above it are
+    kept); cased: MD 0 to the shoe (the open-hole values below it are kept).
+    """
+    if zone not in FRICTION_ZONES:
+        raise InputError(where, "friction_zone", zone, f"expected one of {', '.join(FRICTION_ZONES)}")
+    if zone == "all":
+        return profile.scaled_to(mu)
+    if shoe_md_m is None:
+        raise InputError(where, "hole.shoe_md_m", None,
+                         f"varying the {zone}-hole friction needs the casing shoe: set hole.shoe_md_m in the scenario")
+    tops, mus = profile.top_md_m, profile.mu
+    shoe = float(shoe_md_m)
+    if zone == "open":
+        keep = [(t, m) for t, m in zip(tops, mus) if t < shoe]
+        new = keep + [(shoe, float(mu))]
+    else:
+        at_shoe = profile.cell_average([shoe], [shoe + 1e-6])[0]
+        below = [(t, m) for t, m in zip(tops, mus) if t > shoe]
+        new = [(0.0, float(mu)), (shoe, float(at_shoe))] + below
+    return FrictionProfile(tuple(t for t, _ in new), tuple(m for _, m in new))
 
 
 def solve(scenario: Scenario | Prepared, *, operation: str | None = None, nu: float | None = None,
           friction: float | None = None, model: str | None = None, bit_depth_m: float | None = None,
           axial_velocity_m_per_s: float | None = None, rpm: float | None = None,
           weight_on_bit_N: float | None = None, torque_on_bit_Nm: float | None = None,
+          rop_m_per_h: float | None = None, friction_zone: str = "all",
           profiles: bool = True) -> TDResult:
     """Solve one quasi-static torque-and-drag case.
 
-    Arguments left as None take the scenario's values.  ``friction`` replaces every
-    friction factor of the hole; ``bit_depth_m`` puts the bit anywhere in (0, TD]
-    (the string is shortened from the top).  WOB/TOB apply to 'drill' only.
+    Arguments left as None take the scenario's values.  ``friction`` replaces the friction
+    factor of ``friction_zone`` ('all' intervals, the 'open' hole below ``hole.shoe_md_m`` or the
+    'cased' hole above it); ``bit_depth_m`` puts the bit anywhere in (0, TD] (the string is
+    shortened from the top).  WOB/TOB apply to 'drill' and 'slide' only; in a slide (rpm 0)
+    the TOB is the mud motor's reactive torque, carried up the non-rotating string to the
+    surface.  ``rop_m_per_h`` is the drilling speed (a = -ROP).
     """
     prep = scenario if isinstance(scenario, Prepared) else prepare(scenario)
     sc = prep.scenario
-    motion = motion_for(sc, operation, nu, axial_velocity_m_per_s, rpm)
+    motion = motion_for(sc, operation, nu, axial_velocity_m_per_s, rpm, rop_m_per_h)
     hole = sc.hole
     if friction is not None:
         mu = check_finite("solve", "friction", friction)
         if not (0.0 <= mu <= 2.0):
             raise InputError("solve", "friction", friction, "expected a friction factor in [0, 2]")
-        hole = replace(hole, friction=hole.friction.scaled_to(mu))
+        hole = replace(hole, friction=friction_for_zone(hole.friction, hole.shoe_md_m, mu, friction_zone))
+    elif friction_zone not in FRICTION_ZONES:
+        raise InputError("solve", "friction_zone", friction_zone, f"expected one of {', '.join(FRICTION_ZONES)}")
     mdl = model or sc.model.type
     if mdl not in MODELS:
         raise InputError("solve", "model", mdl, f"expected one of {', '.join(MODELS)}")
     wob = sc.operation.weight_on_bit_N if weight_on_bit_N is None else weight_on_bit_N
     tob = sc.operation.torque_on_bit_Nm if torque_on_bit_Nm is None else torque_on_bit_Nm
-    if motion.operation != "drill":
+    if motion.operation not in ON_BOTTOM:
         if (weight_on_bit_N or 0) != 0 or (torque_on_bit_Nm or 0) != 0:
-            raise InputError("solve", "weight_on_bit_N", weight_on_bit_N, "weight/torque on bit apply to operation 'drill' only")
+            raise InputError("solve", "weight_on_bit_N", weight_on_bit_N,
+                             "weight/torque on bit apply to operations 'drill' and 'slide' only (the bit on bottom)")
         wob, tob = 0.0, 0.0
     wob = check_finite("solve", "weight_on_bit_N", wob)
     tob = check_finite("solve", "torque_on_bit_Nm", tob)
     depth = bit_depth_m if bit_depth_m is not None else sc.operation.bit_depth_m
     notes = (sc.trajectory_note,) if sc.trajectory_note else ()
+    v_reg = sc.model.velocity_regularization_m_per_s
+    note = regularisation_note(motion, sc.string.sections[-1].contact_radius_m, v_reg)
+    if note:
+        notes = notes + (note,)
     return solve_on_grid(prep.grid, sc.string, hole, sc.fluid, motion, model=mdl, bit_depth_m=depth,
                          weight_on_bit_N=wob, torque_on_bit_Nm=tob, block_weight_N=sc.block_weight_N,
-                         v_reg_m_per_s=sc.model.velocity_regularization_m_per_s, notes=notes,
+                         v_reg_m_per_s=v_reg, notes=notes,
                          profiles=profiles, rig_limits=sc.tables.get("rig_limits", {}))
+
+
+def regularisation_note(motion: Motion, r_ref_m: float, v_reg_m_per_s: float) -> str:
+    """A note when the friction regularisation takes more than 0.5 % off the Coulomb friction.
+
+    The regularised law gives |v| / sqrt(|v|^2 + v_reg^2) of Coulomb friction at slip speed |v|
+    (1 at trip and rotary speeds; 0.984 when sliding at 20 m/h with v_reg = 1 mm/s).
+    """
+    a = motion.axial_velocity_m_per_s
+    wr = motion.omega_rad_per_s * r_ref_m
+    v = (a * a + wr * wr) ** 0.5
+    if v == 0 or v_reg_m_per_s <= 0:
+        return ""
+    share = v / (v * v + v_reg_m_per_s ** 2) ** 0.5
+    if share > 0.995:
+        return ""
+    return (f"slip speed {v * 1e3:.3g} mm/s is close to the friction regularisation speed "
+            f"({v_reg_m_per_s * 1e3:.3g} mm/s): friction is {100 * share:.1f} % of Coulomb; lower "
+            f"model.velocity_regularization_m_per_s (e.g. {v / 20:.1e}) for full Coulomb friction")

@@ -25,6 +25,7 @@ import numpy as np
 from . import units
 from .api import Prepared, prepare, solve
 from .errors import InputError, SolverError
+from .plausibility import implausible, normalise
 from .solver.grid import td_tolerance_m
 from .scenario import Scenario, load_scenario
 from .solver.motion import OPERATIONS
@@ -136,12 +137,20 @@ def _cell_number(where: str, field: str, text: str) -> float:
     return v
 
 
-def read_measured_csv(path) -> MeasuredData:
+#: largest plausible surface loads (check 'measured_units'): the largest land and offshore rigs
+#: hoist about 9 MN (2,000,000 lbf) and their top drives give about 135 kN m (100,000 ft lbf)
+MAX_HOOKLOAD_N = 2.0e7
+MAX_TORQUE_Nm = 3.0e5
+
+
+def read_measured_csv(path, *, accept_implausible=()) -> MeasuredData:
     """Read ``bit_depth_m,operation,hookload_N[,surface_torque_Nm]`` (``#`` comments, blank lines skipped).
 
     Values are converted to SI from the unit in the header name (see ``_EXPECTED_HEADER``).
     An empty hookload or torque cell means "not measured"; every row needs one of them.
-    Raises InputError naming ``file:line``, the column and the value.
+    Raises InputError naming ``file:line``, the column and the value; a hookload above 20 MN or
+    a torque above 300 kN m (N under a ``_kN`` header, ...) is an ImplausibleInputError unless
+    'measured_units' is in ``accept_implausible``.
     """
     try:
         p = Path(os.fspath(path))
@@ -210,9 +219,23 @@ def read_measured_csv(path) -> MeasuredData:
             out.append(math.nan if not f[k] else _cell_number(w, f"column {k + 1} {name!r}", f[k]) * fac)
         lines.append(ln)
     try:
-        return MeasuredData(np.array(depth), tuple(ops), np.array(hook), np.array(torq), source=where, lines=tuple(lines))
+        data = MeasuredData(np.array(depth), tuple(ops), np.array(hook), np.array(torq), source=where,
+                            lines=tuple(lines))
     except InputError as e:  # name the column as in the file
         raise InputError(e.where, _file_column(e.field, cols), e.value, e.expected) from None
+    accepted = normalise(accept_implausible, "accept_implausible")
+    for qty, values, limit, what in (("hookload", data.hookload_N, MAX_HOOKLOAD_N, "20 MN (4500 klbf)"),
+                                     ("torque", data.surface_torque_Nm, MAX_TORQUE_Nm, "300 kN m (221 kft lbf)")):
+        if qty not in cols or not np.isfinite(values).any():
+            continue
+        i = int(np.nanargmax(values))
+        if values[i] > limit:
+            k, fac, name = cols[qty]
+            raw = values[i] / fac
+            implausible(accepted, "measured_units", data.where(i), f"column {k + 1} {name!r}", raw,
+                        f"{raw:g} in this column is {values[i]:.4g} in SI, above any rig's capacity ({what}): "
+                        "the values are in a smaller unit than the header says (N under _kN?); fix the header")
+    return data
 
 
 def _file_column(field: str, cols: dict) -> str:
@@ -347,13 +370,33 @@ class _Model:
         return hl, tq
 
 
+def _check_scale(data: MeasuredData, h0, q0, use_h, use_q, accepted) -> None:
+    """Measured values a unit factor away from the model (check 'measured_units'): the median ratio
+    measured/modelled at the start friction outside [1/3, 3] for hookloads (friction cannot explain a
+    factor 3) or [0.02, 20] for torques (proportional to mu: mu from 0.005 to 5 at the start 0.25)."""
+    for name, meas, mod, use in (("hookload_N", data.hookload_N, h0, use_h),
+                                 ("surface_torque_Nm", data.surface_torque_Nm, q0, use_q)):
+        ok = use & np.isfinite(mod) & (np.abs(mod) > 1e-9 * np.nanmax(np.abs(mod), initial=1.0))
+        if name == "surface_torque_Nm":
+            ok &= np.abs(mod) > 0
+        if ok.sum() < 1:
+            continue
+        ratio = float(np.median(meas[ok] / mod[ok]))
+        # the hookload is mostly weight (a factor 3 is no friction); the torque is proportional to mu
+        lo, hi = (1 / 3, 3.0) if name == "hookload_N" else (0.02, 20.0)
+        if not lo <= ratio <= hi:
+            implausible(accepted, "measured_units", data.source, name, f"median measured/model = {ratio:.3g}",
+                        "the measured values are a unit factor away from the model (N vs kN is 1000, lbf vs N "
+                        "4.45); check the column header units")
+
+
 def _rms(a: np.ndarray) -> float:
     return float(np.sqrt(np.mean(a * a))) if a.size else 0.0
 
 
 def calibrate(scenario: Scenario | str | os.PathLike, measured: MeasuredData | str | os.PathLike, *,
               separate_open_hole: bool | None = None, initial_mu: float = 0.25,
-              max_reweights: int = 8) -> CalibrationResult:
+              max_reweights: int = 8, accept_implausible=()) -> CalibrationResult:
     """Fit the friction factor(s) of ``scenario`` to ``measured`` loads by least squares.
 
     Parameters
@@ -364,6 +407,8 @@ def calibrate(scenario: Scenario | str | os.PathLike, measured: MeasuredData | s
         ``hole.shoe_md_m`` inside the well and some measured bit depth is below it)
     initial_mu : starting value of every friction factor, in [0, 2]
     max_reweights : at most this many re-estimates of the per-channel uncertainties
+    accept_implausible : plausibility checks accepted besides the scenario's ('measured_units':
+        measured values whose median ratio to the model at ``initial_mu`` is a unit factor off)
 
     Returns
     -------
@@ -372,7 +417,9 @@ def calibrate(scenario: Scenario | str | os.PathLike, measured: MeasuredData | s
     from scipy.optimize import least_squares
 
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
-    data = measured if isinstance(measured, MeasuredData) else read_measured_csv(measured)
+    accepted = sc.accept_implausible | normalise(accept_implausible, "accept_implausible")
+    data = (measured if isinstance(measured, MeasuredData)
+            else read_measured_csv(measured, accept_implausible=accepted))
     prep = prepare(sc)
     td_m = prep.grid.total_md_m
     for i, d in enumerate(data.bit_depth_m):
@@ -412,6 +459,7 @@ def calibrate(scenario: Scenario | str | os.PathLike, measured: MeasuredData | s
         raise SolverError(f"calibration: the model fails at the initial friction {initial_mu}: {e}") from None
     use_h = np.isfinite(data.hookload_N)
     use_q = np.isfinite(data.surface_torque_Nm)
+    _check_scale(data, h0, q0, use_h, use_q, accepted)
     deaf_q = use_q & (np.abs(q1 - q0) <= 1e-12 * (1 + np.abs(q0)))
     if deaf_q.any():
         ops = sorted({data.operation[i] for i in np.flatnonzero(deaf_q)})

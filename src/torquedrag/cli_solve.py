@@ -9,24 +9,58 @@ from .errors import InputError
 
 def register(sub) -> None:
     p = sub.add_parser("solve", help="solve one torque & drag case of a scenario",
-                       description="Solve one quasi-static torque & drag case (SI units: m, m/s, N, N·m).")
+                       description="Solve one quasi-static torque & drag case. Values are SI (m, m/s, N, N·m) "
+                                   "unless a unit is written after the number: --wob 50klbf, --bit-depth 12000ft, "
+                                   "--tob 8kft.lbf, --rop 60ft/h.")
     p.add_argument("scenario", help="scenario TOML file")
-    p.add_argument("--operation", choices=["trip_out", "trip_in", "rotate", "drill"],
-                   help="trip_out (pick-up), trip_in (slack-off), rotate (off bottom), drill (WOB/TOB); "
-                        "default: the scenario's")
+    p.add_argument("--operation", choices=["trip_out", "trip_in", "rotate", "drill", "slide"],
+                   help="trip_out (pick-up), trip_in (slack-off), rotate (off bottom), drill (on bottom, rotating; "
+                        "rpm 0 = slide), slide (motor drilling, string not rotating); default: the scenario's")
     p.add_argument("--nu", type=float, help="velocity ratio a/(omega r) (paper Eq. 20), >= 0")
-    p.add_argument("--axial-velocity", type=float, metavar="M_PER_S", help="axial speed [m/s], a magnitude: the operation gives the direction (instead of --nu)")
+    p.add_argument("--axial-velocity", metavar="M_PER_S", help="axial speed [m/s, or ft/min, m/h, ft/h], a magnitude: "
+                                                              "the operation gives the direction (instead of --nu)")
+    p.add_argument("--rop", metavar="M_PER_H", help="rate of penetration for drill/slide [m/h, or ft/h] "
+                                                    "(default: the scenario's, else 20 m/h)")
     p.add_argument("--rpm", type=float, help="rotary speed [1/min] (instead of --nu)")
     p.add_argument("--friction", type=float, metavar="MU", help="replace every friction factor by MU")
     p.add_argument("--model", choices=["stiff", "soft"])
     p.add_argument("--survey", metavar="FILE", help="survey (CSV md/inc/azi or WITSML .xml) replacing the trajectory; bit at its last station")
-    p.add_argument("--bit-depth", type=float, metavar="M", help="bit depth [m MD] (default: TD)")
-    p.add_argument("--wob", type=float, metavar="N", help="weight on bit [N] (drill); negative values as --wob=-1e5")
-    p.add_argument("--tob", type=float, metavar="NM", help="torque on bit [N·m] (drill)")
+    p.add_argument("--survey-units", choices=["m", "ft", "usft"],
+                   help="unit of a --survey MD column whose header has none")
+    p.add_argument("--bit-depth", metavar="M", help="bit depth [m MD, or ft] (default: TD)")
+    p.add_argument("--wob", metavar="N", help="weight on bit [N, or kN, lbf, klbf] (drill/slide); "
+                                              "negative values as --wob=-1e5")
+    p.add_argument("--tob", metavar="NM", help="torque on bit [N·m, or kNm, ft.lbf, kft.lbf] (drill; in a slide the "
+                                               "motor's reactive torque)")
+    p.add_argument("--units", choices=["si", "field"], default="si",
+                   help="output units: si (m, kN, kN·m; JSON keys hookload_N, ...) or field (ft, klbf, kft·lbf; "
+                        "JSON keys hookload_klbf, surface_torque_kft_lbf, bit_depth_ft, ...)")
+    add_accept_argument(p)
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.add_argument("--plot", metavar="FILE.png", help="write the profile plot")
     p.add_argument("--profiles-csv", metavar="FILE.csv", help="write the profiles along MD as CSV")
     p.set_defaults(func=run)
+
+
+def add_accept_argument(p) -> None:
+    """``--accept-implausible CHECK,...`` (shared by solve, sweep, calibrate)."""
+    from .plausibility import CHECKS
+
+    p.add_argument("--accept-implausible", metavar="CHECK,...", default=None,
+                   help="accept values the plausibility checks would refuse (they only warn): all, or some of "
+                        + ", ".join(CHECKS))
+
+
+def quantity(flag: str, text, kind: str, default_unit: str) -> float | None:
+    """SI value of a CLI value with an optional unit ("50klbf"); InputError naming the flag."""
+    if text is None:
+        return None
+    from .units import parse_quantity
+
+    try:
+        return parse_quantity(text, kind, default_unit)
+    except ValueError as e:
+        raise InputError(flag, "value", text, str(e)) from None
 
 
 def _num(x):
@@ -38,14 +72,18 @@ def _num(x):
 def run(args) -> int:
     from . import load_scenario, solve
     from .geometry.axis import axis_from_survey
+    from .units import M_PER_H
 
-    sc = load_scenario(args.scenario)
+    accept = args.accept_implausible
+    sc = load_scenario(args.scenario, accept_implausible=accept or ())
+    if args.survey_units and not args.survey:
+        raise InputError("--survey-units", "value", args.survey_units, "applies to --survey FILE only")
     if args.survey:
         from .geometry.io import read_survey
 
-        sv = read_survey(args.survey)
+        sv = read_survey(args.survey, length_unit=args.survey_units, accept_implausible=sc.accept_implausible)
         ax = axis_from_survey(sv)
-        sc = sc.with_axis(ax, ax.tie_on.note)
+        sc = sc.with_axis(ax, ax.tie_on.note, where=args.scenario)
         from dataclasses import replace as _replace
 
         sc = _replace(sc, description=f"trajectory from {args.survey} (replacing the scenario's), "
@@ -61,9 +99,13 @@ def run(args) -> int:
             raise InputError(flag, "file", target, f"the directory {Path(target).parent} does not exist")
     if args.plot and not args.plot.lower().endswith(".png"):
         raise InputError("--plot", "file", args.plot, "expected a .png file name")
+    rop = quantity("--rop", args.rop, "speed", "m/h")
     res = solve(sc, operation=args.operation, nu=args.nu, friction=args.friction, model=args.model,
-                bit_depth_m=args.bit_depth, axial_velocity_m_per_s=args.axial_velocity, rpm=args.rpm,
-                weight_on_bit_N=args.wob, torque_on_bit_Nm=args.tob)
+                bit_depth_m=quantity("--bit-depth", args.bit_depth, "length", "m"),
+                axial_velocity_m_per_s=quantity("--axial-velocity", args.axial_velocity, "speed", "m/s"),
+                rpm=args.rpm, rop_m_per_h=None if rop is None else rop / M_PER_H,
+                weight_on_bit_N=quantity("--wob", args.wob, "force", "N"),
+                torque_on_bit_Nm=quantity("--tob", args.tob, "torque", "Nm"))
     if args.plot:
         from .viz.plots import plot_profiles
 
@@ -74,6 +116,11 @@ def run(args) -> int:
         d = {k: _num(v) for k, v in res.summary().items()}
         d["scenario"] = sc.name
         d["total_md_m"] = sc.axis.total_md_m
+        if args.units == "field":
+            from .units import to_field_units
+
+            d = to_field_units(d)
+            d["units"] = "field"
         print(json.dumps(d))
     else:
         print(_table(sc, res, args))
@@ -101,37 +148,88 @@ def _write_profiles(res, path) -> None:
         raise InputError(path, "file", path, f"cannot write: {e.strerror}") from None
 
 
+class _Fmt:
+    """Numbers of the table in SI (m, kN, kN·m) or field units (ft, klbf, kft·lbf)."""
+
+    def __init__(self, system: str):
+        from . import units as U
+
+        self.field = system == "field"
+        self.len_f, self.len_u = (U.FT, "ft") if self.field else (1.0, "m")
+        self.force_f, self.force_u = (U.KLBF, "klbf") if self.field else (1e3, "kN")
+        self.torque_f, self.torque_u = (U.KFT_LBF, "kft·lbf") if self.field else (1e3, "kN·m")
+        self.line_f, self.line_u = (U.LBF_PER_FT, "lbf/ft") if self.field else (1e3, "kN/m")
+        self.speed_f, self.speed_u = (U.FT_PER_MIN, "ft/min") if self.field else (1.0, "m/s")
+
+    def md(self, v, w=10, nd=2):
+        return f"{v / self.len_f:{w}.{nd}f} {self.len_u}"
+
+    def force(self, v, w=10, nd=2):
+        return f"{v / self.force_f:{w}.{nd}f} {self.force_u}"
+
+    def torque(self, v, w=10, nd=3):
+        return f"{v / self.torque_f:{w}.{nd}f} {self.torque_u}"
+
+
+def _check_lines(c, f: _Fmt) -> list[str]:
+    if not f.field:
+        return list(c.table_lines())
+    # field units: the lines with lengths and forces redrawn, every other line of the checks kept
+    out = [f"lock-up            {'YES: ' + c.lock_up_reason if c.lock_up else 'no'}"]
+    for mode in ("sinusoidal", "helical"):
+        iv = c.buckling.get(mode, [])
+        txt = ", ".join(f"{a / f.len_f:.0f}-{b / f.len_f:.0f} ft MD" for a, b in iv) if iv else "none"
+        out.append(f"{mode + ' buckled':19s}{txt}")
+    if c.min_safety_factor is not None:
+        warn = "   PIPE YIELDS (< 1)" if c.min_safety_factor < 1.0 else ""
+        out.append(f"min safety factor  {c.min_safety_factor:10.2f}   (von Mises, at "
+                   f"{c.min_safety_factor_md_m / f.len_f:.0f} ft MD){warn}")
+    if c.max_overpull_N is not None:
+        out.append(f"max overpull       {f.force(c.max_overpull_N, nd=1)}")
+    redrawn = ("lock-up", "sinusoidal buckled", "helical buckled", "min safety factor", "max overpull")
+    out += [ln for ln in c.table_lines() if not ln.startswith(redrawn)]
+    return out
+
+
 def _table(sc, res, args) -> str:
     import numpy as np
 
+    f = _Fmt(getattr(args, "units", "si"))
     m = res.motion
     p = res.profiles
-    lines = [f"torquedrag solve: {sc.name} ({res.model} string)"]
+    lines = [f"torquedrag solve: {sc.name} ({res.model} string){'  [field units]' if f.field else ''}"]
     if sc.description:
         lines.append(f"  {sc.description}")
-    lines.append(f"  well               TD {sc.axis.total_md_m:10.2f} m MD, {float(p.tvd_m[-1]):.2f} m TVD at the bit")
+    lines.append(f"  well               TD {f.md(sc.axis.total_md_m)} MD, {float(p.tvd_m[-1]) / f.len_f:.2f} "
+                 f"{f.len_u} TVD at the bit")
     for n in res.notes:
         lines.append(f"  note               {n}")
-    mot = f"{res.operation}: axial {m.axial_velocity_m_per_s:+.4g} m/s, {m.rpm:.4g} rpm"
+    mot = f"{res.operation}: axial {m.axial_velocity_m_per_s / f.speed_f:+.4g} {f.speed_u}, {m.rpm:.4g} rpm"
     if m.nu is not None:
         mot = f"{res.operation}: nu = a/(omega r) = {m.nu:g}"
+    if res.operation in ("drill", "slide") and m.axial_velocity_m_per_s <= 0:
+        rop = -m.axial_velocity_m_per_s * 3600.0
+        mot += f" (ROP {rop / f.len_f:.4g} {f.len_u}/h)"
     lines.append(f"  motion             {mot}")
     fr = f"{res.friction_factor:g}" if res.friction_factor is not None else "per interval " + ", ".join(
-        f"{mu:g} from {top:g} m" for top, mu in zip(sc.hole.friction.top_md_m, sc.hole.friction.mu))
+        f"{mu:g} from {top / f.len_f:g} {f.len_u}" for top, mu in zip(sc.hole.friction.top_md_m, sc.hole.friction.mu))
     lines.append(f"  friction factor    {fr}")
-    lines.append(f"  bit depth          {res.bit_depth_m:10.2f} m MD")
-    if res.operation == "drill":
-        lines.append(f"  WOB / TOB          {res.weight_on_bit_N / 1e3:10.2f} kN / {res.torque_on_bit_Nm / 1e3:.2f} kN·m")
+    lines.append(f"  bit depth          {f.md(res.bit_depth_m)} MD")
+    if res.operation in ("drill", "slide"):
+        what = "WOB / motor torque " if res.operation == "slide" else "WOB / TOB          "
+        lines.append(f"  {what}{f.force(res.weight_on_bit_N)} / {f.torque(res.torque_on_bit_Nm, w=0, nd=2)}")
     if math.isfinite(res.surface_axial_force_N):
-        lines.append(f"  surface axial force{res.surface_axial_force_N / 1e3:10.2f} kN")
-        lines.append(f"  hookload           {res.hookload_N / 1e3:10.2f} kN   (block weight {res.block_weight_N / 1e3:.1f} kN)")
-        lines.append(f"  surface torque     {res.surface_torque_Nm / 1e3:10.3f} kN·m")
+        lines.append(f"  surface axial force{f.force(res.surface_axial_force_N)}")
+        lines.append(f"  hookload           {f.force(res.hookload_N)}   (block weight "
+                     f"{res.block_weight_N / f.force_f:.1f} {f.force_u})")
+        lines.append(f"  surface torque     {f.torque(res.surface_torque_Nm)}")
     else:
         lines.append("  surface loads      undefined: the string cannot transmit them (see lock-up)")
     if math.isfinite(res.max_contact_force_N_per_m):
         i = int(np.nanargmax(p.contact_force_N_per_m))
-        lines.append(f"  max contact force  {res.max_contact_force_N_per_m / 1e3:10.3f} kN/m at {p.md_m[i]:.0f} m MD")
+        lines.append(f"  max contact force  {res.max_contact_force_N_per_m / f.line_f:10.3f} {f.line_u} at "
+                     f"{p.md_m[i] / f.len_f:.0f} {f.len_u} MD")
     c = res.checks
     if c is not None:
-        lines.extend("  " + s for s in c.table_lines())
+        lines.extend("  " + s for s in _check_lines(c, f))
     return "\n".join(lines)

@@ -6,6 +6,7 @@ import math
 import sys
 import time
 
+from .cli_solve import add_accept_argument
 from .errors import InputError
 from .solver.grid import td_tolerance_m
 
@@ -17,9 +18,17 @@ def register(sub) -> None:
                     "shortened to each bit depth, with the scenario's motion settings. Runs on dask: locally, or on "
                     "a dask.distributed cluster with --scheduler ADDRESS. SI units (m, N, N·m); charts in kN, kN·m.")
     p.add_argument("scenario", help="scenario TOML file")
-    p.add_argument("--friction", default="0.1,0.2,0.3", metavar="MU,MU,...",
+    p.add_argument("--friction", default=None, metavar="MU,MU,...",
                    help="friction factors, comma separated (default 0.1,0.2,0.3); each replaces every friction "
-                        "factor of the hole")
+                        "factor of the hole. 'open=MU,...' is --friction-open, 'cased=MU,...' --friction-cased")
+    p.add_argument("--friction-open", default=None, metavar="MU,MU,...",
+                   help="vary the open-hole friction factor (below hole.shoe_md_m) and keep the scenario's cased-hole "
+                        "values: the usual broomstick")
+    p.add_argument("--friction-cased", default=None, metavar="MU,MU,...",
+                   help="vary the cased-hole friction factor (MD 0 to hole.shoe_md_m), open hole as in the scenario")
+    p.add_argument("--units", choices=["si", "field"], default="si",
+                   help="table and --json keys in SI (bit_depth_m, hookload_N, surface_torque_Nm) or field units "
+                        "(bit_depth_ft, hookload_klbf, surface_torque_kft_lbf); --out files stay SI")
     p.add_argument("--depths", type=int, default=20, metavar="N",
                    help="number of bit depths, evenly spaced in (0, TD], the last exactly TD (default 20)")
     p.add_argument("--operations", default="trip_out,rotate,trip_in", metavar="OP,OP,...",
@@ -35,6 +44,7 @@ def register(sub) -> None:
     p.add_argument("--measured", metavar="FILE.csv",
                    help="measured loads (bit_depth_m,operation,hookload_N[,surface_torque_Nm]) drawn on the chart")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    add_accept_argument(p)
     p.set_defaults(func=run_sweep_cli)
 
     c = sub.add_parser(
@@ -49,6 +59,7 @@ def register(sub) -> None:
                    help="fit one friction factor for the whole hole even when the scenario has a shoe")
     c.add_argument("--png", metavar="FILE", help="write measured vs modelled chart (PNG)")
     c.add_argument("--json", action="store_true", help="print the result as JSON on stdout")
+    add_accept_argument(c)
     c.set_defaults(func=run_calibrate_cli)
 
 
@@ -83,7 +94,8 @@ def run_sweep_cli(args) -> int:
     from .scenario import load_scenario
     from .sweep import run_sweep, write_rows
 
-    sc = load_scenario(args.scenario)
+    sc = load_scenario(args.scenario, accept_implausible=args.accept_implausible or ())
+    frictions, zone = _friction_choice(args)
     for flag, path, ext in (("--png", args.png, (".png",)), ("--out", args.out, (".parquet", ".csv"))):
         if path and not path.lower().endswith(ext):
             raise InputError(flag, "file", path, f"expected a file name ending in {' or '.join(ext)}")
@@ -97,12 +109,13 @@ def run_sweep_cli(args) -> int:
     if measured is not None and not args.png:
         print("torquedrag sweep: note: --measured is only drawn on the chart (--png)", file=sys.stderr)
     progress = None if args.no_progress else StderrProgress("sweep")
-    res = run_sweep(sc, args.friction, args.depths, args.operations, scheduler=args.scheduler,
-                    progress=progress, chunk_cases=args.chunk, num_workers=args.workers)
+    res = run_sweep(sc, frictions, args.depths, args.operations, scheduler=args.scheduler,
+                    progress=progress, chunk_cases=args.chunk, num_workers=args.workers, friction_zone=zone)
     print(f"torquedrag sweep: {len(res.rows)} cases in {res.elapsed_s:.2f} s on {res.scheduler}, "
           f"{res.chunks} task{'s' if res.chunks != 1 else ''}", file=sys.stderr)
     if args.out:
         meta = {"scenario": sc.name, "scenario_file": str(args.scenario), "model": res.model,
+                "friction_zone": _ZONE_TEXT[res.friction_zone],
                 "motions": "; ".join(res.motions), "units": "friction [-], bit_depth_m [m], hookload_N [N], "
                                                             "surface_torque_Nm [N m]"}
         write_rows(res.rows, args.out, metadata=meta)
@@ -113,21 +126,50 @@ def run_sweep_cli(args) -> int:
         plot_broomstick(res, args.png, measured=measured)
         print(f"torquedrag sweep: wrote {args.png}", file=sys.stderr)
     if args.json:
-        print(res.to_json())
+        print(res.to_json(units=args.units))
     elif not args.out or args.png:
-        print(_sweep_table(res))
+        print(_sweep_table(res, args.units))
     return 0
 
 
-def _sweep_table(res) -> str:
-    """Surface loads at TD per operation and friction (kN, kN·m)."""
-    lines = [f"{res.scenario_name}: loads with the bit at TD = {res.total_md_m:.1f} m "
-             f"({len(res.depths_m)} depths swept; --json/--out for every row)",
-             f"{'operation':<10} {'friction':>8} {'hookload [kN]':>14} {'torque [kN·m]':>14}"]
+_ZONE_TEXT = {"all": "every friction factor of the hole", "open": "open hole below the shoe (cased as in the scenario)",
+              "cased": "cased hole above the shoe (open hole as in the scenario)"}
+
+
+def _friction_choice(args) -> tuple[str, str]:
+    """(friction list, zone) from --friction / --friction-open / --friction-cased (one of them)."""
+    given = [(f, v) for f, v in (("--friction", args.friction), ("--friction-open", args.friction_open),
+                                 ("--friction-cased", args.friction_cased)) if v is not None]
+    if len(given) > 1:
+        raise InputError(given[1][0], "value", given[1][1], f"give one of --friction, --friction-open, "
+                                                              f"--friction-cased (also {given[0][0]} was given)")
+    if not given:
+        return "0.1,0.2,0.3", "all"
+    flag, text = given[0]
+    zone = {"--friction": "all", "--friction-open": "open", "--friction-cased": "cased"}[flag]
+    if flag == "--friction" and "=" in text:
+        key, _, text = text.partition("=")
+        zone = {"open": "open", "cased": "cased", "all": "all"}.get(key.strip().lower())
+        if zone is None:
+            raise InputError("--friction", "zone", key, "expected open=MU,..., cased=MU,... or a plain list MU,...")
+    return text, zone
+
+
+def _sweep_table(res, units: str = "si") -> str:
+    """Surface loads at TD per operation and friction (kN, kN·m; or klbf, kft·lbf)."""
+    from . import units as U
+
+    lf, lu, ff, fu, tf, tu = ((U.FT, "ft", U.KLBF, "klbf", U.KFT_LBF, "kft·lbf") if units == "field"
+                              else (1.0, "m", 1e3, "kN", 1e3, "kN·m"))
+    lines = [f"{res.scenario_name}: loads with the bit at TD = {res.total_md_m / lf:.1f} {lu} "
+             f"({len(res.depths_m)} depths swept; --json/--out for every row)"]
+    if res.friction_zone != "all":
+        lines.append(f"friction varied: {_ZONE_TEXT[res.friction_zone]}")
+    lines.append(f"{'operation':<10} {'friction':>8} {f'hookload [{fu}]':>16} {f'torque [{tu}]':>16}")
     for op in res.operations:
         for mu in res.frictions:
             d, h, q = res.curve(mu, op)
-            lines.append(f"{op:<10} {mu:>8g} {h[-1] / 1e3:>14.2f} {q[-1] / 1e3:>14.3f}")
+            lines.append(f"{op:<10} {mu:>8g} {h[-1] / ff:>16.2f} {q[-1] / tf:>16.3f}")
     return "\n".join(lines)
 
 
@@ -137,8 +179,8 @@ def run_calibrate_cli(args) -> int:
 
     if args.png and not args.png.lower().endswith(".png"):
         raise InputError("--png", "file", args.png, "expected a file name ending in .png")
-    sc = load_scenario(args.scenario)
-    data = read_measured_csv(args.measured)
+    sc = load_scenario(args.scenario, accept_implausible=args.accept_implausible or ())
+    data = read_measured_csv(args.measured, accept_implausible=sc.accept_implausible)
     cal = calibrate(sc, data, separate_open_hole=False if args.one_friction else None)
     if args.png:
         from .viz.broomstick import plot_calibration

@@ -9,7 +9,9 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+from . import units as U
 from .errors import InputError, check_finite, check_positive
+from .plausibility import implausible, normalise
 from .geometry.axis import WellAxis, axis_from_survey, axis_from_xyz
 from .string.drillstring import DrillString, Fluid, Section
 from .string.hole import FrictionProfile, Hole
@@ -29,6 +31,7 @@ class OperationSpec:
     weight_on_bit_N: float = 0.0
     torque_on_bit_Nm: float = 0.0
     bit_depth_m: float | None = None
+    rop_m_per_h: float | None = None
 
 
 @dataclass(frozen=True)
@@ -55,6 +58,7 @@ class Scenario:
     description: str = ""
     trajectory_note: str = ""
     tables: dict = field(default_factory=dict)  # validated extra tables (cosim, rig, checks)
+    accept_implausible: frozenset = frozenset()  # plausibility checks the scenario accepts ([checks])
 
     def ds_m(self) -> float:
         """Node spacing [m] along MD."""
@@ -62,7 +66,11 @@ class Scenario:
             return float(self.model.ds_m)
         return self.axis.total_md_m / int(self.model.nodes)
 
-    def with_axis(self, axis: WellAxis, note: str = "") -> "Scenario":
+    def with_axis(self, axis: WellAxis, note: str = "", where: str = "trajectory") -> "Scenario":
+        """The scenario on another well path (bit at its TD); the friction intervals and the shoe are
+        checked against the new TD."""
+        _check_friction_and_shoe(where, self.hole.friction, self.hole.shoe_md_m, axis.total_md_m,
+                                 self.accept_implausible)
         return replace(self, axis=axis, trajectory_note=note, operation=replace(self.operation, bit_depth_m=None))
 
 
@@ -111,6 +119,25 @@ class _Table:
             return v
         return v
 
+    def get_q(self, base: str, variants: dict, default=None, required=False):
+        """A quantity that may be given in one of several units: ``variants`` maps a key suffix
+        to SI per unit (``{"m": 1, "ft": 0.3048}`` for ``length_m`` / ``length_ft``).  Exactly one
+        of the keys may be present; the value is returned in SI."""
+        keys = [f"{base}_{u}" for u in variants]
+        for k in keys:
+            self.used.add(k)
+        present = [k for k in keys if k in self.data]
+        if len(present) > 1:
+            raise InputError(self.where, self._k(present[1]), self.data[present[1]],
+                             f"the same quantity is given twice ({', '.join(self._k(k) for k in present)}); keep one")
+        if not present:
+            if required:
+                self.get(keys[0], float, required=True)  # the missing-key message
+            return default
+        k = present[0]
+        v = self.get(k, float)
+        return v * variants[k[len(base) + 1:]]
+
     def sub(self, key, required=False):
         v = self.get(key, dict, None, required)
         return None if v is None else _Table(self.where, v, self._k(key))
@@ -129,42 +156,83 @@ def _resolve(base: Path | None, p: str) -> Path:
     return q
 
 
-def _trajectory(t: _Table, base: Path | None):
+def _trajectory(t: _Table, base: Path | None, accepted=frozenset()):
     from .geometry import io as gio
 
     kind = t.get("kind", str, required=True)
     f = t.get("file", str, required=True)
     dist = t.get("distortion_file", str)
     scale = t.get("distortion_scale", float, 1.0)
+    length_unit = t.get("length_unit", str)
     t.done()
     path = _resolve(base, f)
     if kind == "survey":
         if dist is not None:
             raise InputError(t.where, "trajectory.distortion_file", dist, "distortions apply to kind = 'xyz' tables")
-        sv = gio.read_survey(path)
+        sv = gio.read_survey(path, length_unit=length_unit, accept_implausible=accepted)
         return axis_from_survey(sv)
     if kind == "xyz":
+        if length_unit is not None:
+            raise InputError(t.where, "trajectory.length_unit", length_unit,
+                             "applies to survey tables; name the XYZ columns north_ft, ... instead")
         tab = gio.read_xyz_csv(path)
         d = gio.read_distortion_csv(_resolve(base, dist), scale=scale) if dist else None
         return axis_from_xyz(tab, d)
     raise InputError(t.where, "trajectory.kind", kind, "expected 'survey' (MD/INC/AZI) or 'xyz'")
 
 
+#: unit suffixes accepted in scenario keys, per quantity (SI per unit); exactly one key per quantity
+LENGTH = {"m": 1.0, "ft": U.FT}
+DIAMETER = {"m": 1.0, "in": U.INCH}
+WEIGHT_PER_LENGTH = {"N_per_m": 1.0, "lb_per_ft": U.LBF_PER_FT}
+DENSITY = {"kg_per_m3": 1.0, "ppg": U.PPG, "sg": U.SG}
+STEEL_DENSITY = {"kg_per_m3": 1.0, "lb_per_ft3": U.LB_PER_FT3}
+STRESS = {"Pa": 1.0, "psi": U.PSI, "ksi": U.KSI}
+FORCE = {"N": 1.0, "kN": 1e3, "lbf": U.LBF, "klbf": U.KLBF}
+TORQUE = {"Nm": 1.0, "kNm": 1e3, "ft_lbf": U.LBF_FT, "kft_lbf": U.KFT_LBF}
+SPEED = {"m_per_s": 1.0, "ft_per_min": U.FT_PER_MIN}
+ROP = {"m_per_h": 1.0, "ft_per_h": U.FT}  # ROP is kept in m/h
+
+
 def _section(t: _Table) -> Section:
     s = Section(
         name=t.get("name", str, "pipe"),
-        od_m=t.get("od_m", float, required=True),
-        id_m=t.get("id_m", float, required=True),
-        length_m=t.get("length_m", float),
-        weight_N_per_m=t.get("weight_N_per_m", float),
-        buoyed_weight_N_per_m=t.get("buoyed_weight_N_per_m", float),
-        density_kg_per_m3=t.get("density_kg_per_m3", float, 7850.0),
-        youngs_modulus_Pa=t.get("youngs_modulus_Pa", float, 2.1e11),
-        yield_strength_Pa=t.get("yield_strength_Pa", float),
-        tool_joint_od_m=t.get("tool_joint_od_m", float),
+        od_m=t.get_q("od", DIAMETER, required=True),
+        id_m=t.get_q("id", DIAMETER, required=True),
+        length_m=t.get_q("length", LENGTH),
+        weight_N_per_m=t.get_q("weight", WEIGHT_PER_LENGTH),
+        buoyed_weight_N_per_m=t.get_q("buoyed_weight", WEIGHT_PER_LENGTH),
+        density_kg_per_m3=t.get_q("density", STEEL_DENSITY, 7850.0),
+        youngs_modulus_Pa=t.get_q("youngs_modulus", STRESS, 2.1e11),
+        yield_strength_Pa=t.get_q("yield_strength", STRESS),
+        tool_joint_od_m=t.get_q("tool_joint_od", DIAMETER),
     )
     t.done()
     return s
+
+
+def _check_section(where: str, k: int, s: Section, mud_kg_per_m3: float, accepted) -> None:
+    """Diameters in inches under _m keys, weights in lb/ft under N/m keys (check 'string_units')."""
+    f = f"string.section[{k}]"
+    for key in ("od_m", "id_m", "tool_joint_od_m"):
+        v = getattr(s, key)
+        if v is not None and v > 1.0:
+            implausible(accepted, "string_units", where, f"{f}.{key}", v,
+                        f"a {v:g} m pipe diameter; inches? write {key[:-2]}_in = {v:g}")
+    area = s.area_m2 if hasattr(s, "area_m2") else 3.141592653589793 / 4 * (s.od_m ** 2 - s.id_m ** 2)
+    steel = s.density_kg_per_m3 * U.G * area  # plain pipe body in air [N/m]
+    for key, ref in (("weight_N_per_m", steel), ("buoyed_weight_N_per_m",
+                                                  steel * max(1.0 - mud_kg_per_m3 / s.density_kg_per_m3, 0.05))):
+        v = getattr(s, key)
+        if v is None or ref <= 0:
+            continue
+        ratio = v / ref
+        if not 0.6 <= ratio <= 3.5:
+            hint = (f"lb/ft? write {key[:-7]}lb_per_ft = {v:g}" if ratio < 0.6 else
+                    "check the unit (N/m) and the diameters")
+            implausible(accepted, "string_units", where, f"{f}.{key}", v,
+                        f"{ratio:.2f} x the steel weight of the body ({ref:.1f} N/m for OD {s.od_m:g} m, "
+                        f"ID {s.id_m:g} m; tool joints add 5-60 %): {hint}")
 
 
 def _friction(t: _Table | None) -> FrictionProfile:
@@ -189,7 +257,7 @@ def _friction_profile(t: _Table, mu, iv) -> FrictionProfile:
     tops, mus = [], []
     for k, row in enumerate(iv):
         r = _Table(t.where, row, f"friction.interval[{k}]")
-        tops.append(r.get("top_md_m", float, required=True))
+        tops.append(r.get_q("top_md", LENGTH, required=True))
         mus.append(r.get("mu", float, required=True))
         r.done()
     return FrictionProfile(tuple(tops), tuple(mus))
@@ -200,17 +268,77 @@ def _friction_profile(t: _Table, mu, iv) -> FrictionProfile:
 RAW_TABLES = ("cosim",)
 
 
-def parse_scenario(data: dict, where: str, base: Path | None) -> Scenario:
+def _checks(root: _Table) -> frozenset:
+    ch = root.sub("checks")
+    if ch is None:
+        return frozenset()
+    v = ch.get("accept_implausible", None)
+    ch.done()
+    if v is not None and not isinstance(v, (bool, list)):
+        raise InputError(root.where, "checks.accept_implausible", v,
+                         "expected true (all checks), false, or a list of check names, e.g. [\"mud_density\"]")
+    return normalise(v, f"{root.where}: checks")
+
+
+def _check_mud(where: str, key: str, rho: float, accepted) -> None:
+    if rho == 0:
+        return  # no buoyancy (air, or the buoyed weight is given)
+    if rho < 500.0:
+        hint = (f"specific gravity? write mud_density_sg = {rho:g}" if rho < 3 else
+                f"ppg? write mud_density_ppg = {rho:g}" if rho < 25 else "check the unit")
+        implausible(accepted, "mud_density", where, key, rho,
+                    f"a mud density of {rho:g} kg/m3 gives almost no buoyancy (water is 1000 kg/m3): {hint}")
+    elif rho > 2700.0:
+        implausible(accepted, "mud_density", where, key, rho,
+                    f"{rho:g} kg/m3 ({rho / U.PPG:.1f} ppg) is heavier than any drilling mud (about 2600 kg/m3); "
+                    "check the unit")
+
+
+def _check_friction_and_shoe(where: str, friction: FrictionProfile, shoe, total: float, accepted) -> None:
+    tol = td_tolerance_m(total)
+    for k, top in enumerate(friction.top_md_m):
+        if k and top >= total - tol:
+            implausible(accepted, "friction_intervals", where, f"friction.interval[{k}].top_md_m", top,
+                        f"starts at or below TD ({total:.2f} m MD) and is never used; remove it or fix the depth")
+    if shoe is None:
+        return
+    if shoe > total + tol:
+        implausible(accepted, "shoe", where, "hole.shoe_md_m", shoe,
+                    f"the shoe is below TD ({total:.2f} m MD); fix the depth (ft?) or remove it")
+    breaks = friction.top_md_m[1:]
+    if breaks and not any(abs(b - shoe) <= max(1.0, tol) for b in breaks):
+        implausible(accepted, "shoe", where, "hole.shoe_md_m", shoe,
+                    f"the friction changes at {', '.join(f'{b:g}' for b in breaks)} m MD, not at the shoe; "
+                    "start the open-hole [[friction.interval]] at the shoe (calibrate and sweep --friction-open "
+                    "split the hole at the shoe)")
+
+
+def parse_scenario(data: dict, where: str, base: Path | None, accept_implausible=()) -> Scenario:
+    """A validated :class:`Scenario` from parsed TOML.  ``accept_implausible``: plausibility checks
+    accepted in addition to the scenario's own ``[checks] accept_implausible``."""
     root = _Table(where, data, "")
+    accepted = _checks(root) | normalise(accept_implausible, "accept_implausible")
     name = root.get("name", str, Path(where).stem)
     desc = root.get("description", str, "")
-    axis = _trajectory(root.sub("trajectory", required=True), base)
+    axis = _trajectory(root.sub("trajectory", required=True), base, accepted)
     st = root.sub("string", required=True)
     rows = st.get("section", list, required=True)
     st.done()
     if not rows:
         raise InputError(where, "string.section", rows, "expected at least one [[string.section]] (from the bit up)")
     sections = tuple(_section(_Table(where, r, f"string.section[{k}]")) for k, r in enumerate(rows))
+    fl = root.sub("fluid")
+    if fl is not None:
+        rho = fl.get_q("mud_density", DENSITY, 0.0)
+        key = next((f"fluid.{k}" for k in fl.data if k.startswith("mud_density")), "fluid.mud_density_kg_per_m3")
+        fl.done()
+        check_positive(where, key, rho, allow_zero=True)
+        _check_mud(where, key, rho, accepted)
+        fluid = Fluid(rho)
+    else:
+        fluid = Fluid()
+    for k, sec in enumerate(sections):
+        _check_section(where, k, sec, fluid.mud_density_kg_per_m3, accepted)
     string = DrillString(sections)
     total = axis.total_md_m
     lower = string.lower_length_m()
@@ -221,18 +349,16 @@ def parse_scenario(data: dict, where: str, base: Path | None) -> Scenario:
         raise InputError(where, f"string.section[{len(sections) - 1}].length_m", sections[-1].length_m,
                          "the string does not reach the surface from TD: omit length_m on the top section "
                          "(it runs to surface)")
-    fl = root.sub("fluid")
-    if fl is not None:
-        fluid = Fluid(fl.get("mud_density_kg_per_m3", float, 0.0))
-        fl.done()
-    else:
-        fluid = Fluid()
     ho = root.sub("hole", required=True)
-    diameter = ho.get("diameter_m", float, required=True)
-    shoe = ho.get("shoe_md_m", float)
+    diameter = ho.get_q("diameter", DIAMETER, required=True)
+    shoe = ho.get_q("shoe_md", LENGTH)
     ho.done()
+    if diameter > 2.0:
+        implausible(accepted, "string_units", where, "hole.diameter_m", diameter,
+                    f"a {diameter:g} m hole; inches? write diameter_in = {diameter:g}")
     friction = _friction(root.sub("friction", required=True))
     hole = Hole(diameter, friction, shoe)
+    _check_friction_and_shoe(where, friction, shoe, total, accepted)
     for s in sections:
         if s.contact_radius_m * 2 >= diameter:
             raise InputError(where, f"section '{s.name}'", s.contact_radius_m * 2,
@@ -241,10 +367,11 @@ def parse_scenario(data: dict, where: str, base: Path | None) -> Scenario:
     if op is not None:
         opspec = OperationSpec(
             type=op.get("type", str, "trip_out"), nu=op.get("nu", float),
-            axial_velocity_m_per_s=op.get("axial_velocity_m_per_s", float), rpm=op.get("rpm", float),
-            weight_on_bit_N=op.get("weight_on_bit_N", float, 0.0),
-            torque_on_bit_Nm=op.get("torque_on_bit_Nm", float, 0.0),
-            bit_depth_m=op.get("bit_depth_m", float))
+            axial_velocity_m_per_s=op.get_q("axial_velocity", SPEED), rpm=op.get("rpm", float),
+            weight_on_bit_N=op.get_q("weight_on_bit", FORCE, 0.0),
+            torque_on_bit_Nm=op.get_q("torque_on_bit", TORQUE, 0.0),
+            bit_depth_m=op.get_q("bit_depth", LENGTH),
+            rop_m_per_h=op.get_q("rop", ROP))
         op.done()
     else:
         opspec = OperationSpec()
@@ -254,7 +381,7 @@ def parse_scenario(data: dict, where: str, base: Path | None) -> Scenario:
         raise InputError(where, "operation.bit_depth_m", opspec.bit_depth_m, f"expected a depth in (0, {total:.2f}] m")
     mo = root.sub("model")
     if mo is not None:
-        ms = ModelSpec(type=mo.get("type", str, "stiff"), ds_m=mo.get("ds_m", float),
+        ms = ModelSpec(type=mo.get("type", str, "stiff"), ds_m=mo.get_q("ds", LENGTH),
                        nodes=mo.get("nodes", int, None),
                        velocity_regularization_m_per_s=mo.get("velocity_regularization_m_per_s", float, 1e-3))
         mo.done()
@@ -275,12 +402,13 @@ def parse_scenario(data: dict, where: str, base: Path | None) -> Scenario:
     block = 0.0
     rig_limits = {}
     if rig is not None:
-        block = rig.get("block_weight_N", float, 0.0)
+        block = rig.get_q("block_weight", FORCE, 0.0)
         check_positive(where, "rig.block_weight_N", block, allow_zero=True)
-        for key in ("max_hookload_N", "max_torque_Nm"):
-            v = rig.get(key, float)
+        for key, variants in (("max_hookload", FORCE), ("max_torque", TORQUE)):
+            v = rig.get_q(key, variants)
             if v is not None:
-                rig_limits[key] = check_positive(where, f"rig.{key}", v)
+                si = f"{key}_N" if variants is FORCE else f"{key}_Nm"
+                rig_limits[si] = check_positive(where, f"rig.{si}", v)
         rig.done()
     tables = {"rig_limits": rig_limits}
     for key in RAW_TABLES:
@@ -288,13 +416,24 @@ def parse_scenario(data: dict, where: str, base: Path | None) -> Scenario:
             root.get(key, dict)
             tables[key] = root.data[key]
     root.done()
-    return Scenario(name=name, path=Path(where) if base is not None else None, axis=axis, string=string,
-                    hole=hole, fluid=fluid, operation=opspec, model=ms, block_weight_N=block,
-                    description=desc, trajectory_note=axis.tie_on.note, tables=tables)
+    sc = Scenario(name=name, path=Path(where) if base is not None else None, axis=axis, string=string,
+                  hole=hole, fluid=fluid, operation=opspec, model=ms, block_weight_N=block,
+                  description=desc, trajectory_note=axis.tie_on.note, tables=tables, accept_implausible=accepted)
+    # the operation must make a motion (e.g. slide with rpm > 0 is refused here, not at solve time)
+    from .api import motion_for
+
+    try:
+        motion_for(sc)
+    except InputError as e:
+        raise InputError(where, f"operation.{e.field}", e.value, e.expected) from None
+    return sc
 
 
-def load_scenario(path) -> Scenario:
-    """Read and validate a scenario TOML file."""
+def load_scenario(path, accept_implausible=()) -> Scenario:
+    """Read and validate a scenario TOML file.
+
+    ``accept_implausible``: names of plausibility checks (:data:`torquedrag.plausibility.CHECKS`,
+    or ``"all"``) whose failures only warn, in addition to the scenario's ``[checks]``."""
     p = Path(path)
     if not p.exists():
         raise InputError(str(p), "file", str(p), "file not found")
@@ -308,4 +447,4 @@ def load_scenario(path) -> Scenario:
         data = tomllib.loads(raw)
     except tomllib.TOMLDecodeError as e:
         raise InputError(str(p), "toml", str(e), "fix the TOML syntax") from None
-    return parse_scenario(data, str(p), p.parent)
+    return parse_scenario(data, str(p), p.parent, accept_implausible)

@@ -24,7 +24,7 @@ from typing import Callable, Iterable, Sequence
 
 import numpy as np
 
-from .api import Prepared, motion_for, prepare, solve
+from .api import FRICTION_ZONES, Prepared, friction_for_zone, motion_for, prepare, solve
 from .errors import InputError, SolverError, check_finite
 from .solver.grid import td_tolerance_m
 from .scenario import Scenario, load_scenario
@@ -145,6 +145,7 @@ class SweepResult:
     chunks: int = 0
     processes: int = 0
     elapsed_s: float = 0.0
+    friction_zone: str = "all"  # which friction factor the sweep varies: all, open (below the shoe), cased
 
     def __post_init__(self):
         n = len(self.frictions) * len(self.operations) * len(self.depths_m)
@@ -169,11 +170,19 @@ class SweepResult:
             raise InputError("SweepResult", "column", name, f"expected one of {', '.join(ROW_FIELDS)}")
         return [r[name] for r in self.rows]
 
-    def to_json(self) -> str:
-        """The rows as a JSON list (SI units in the keys)."""
+    def to_json(self, units: str = "si") -> str:
+        """The rows as a JSON list: SI keys (``hookload_N``), or with ``units="field"`` field keys
+        (``bit_depth_ft``, ``hookload_klbf``, ``surface_torque_kft_lbf``)."""
+        from .units import to_field_units
+
         def clean(v):  # NaN (undefined loads after a helical lock-up) -> null: valid JSON
             return None if isinstance(v, float) and not math.isfinite(v) else v
-        return json.dumps([{k: clean(v) for k, v in r.items()} for r in self.rows], indent=1)
+        rows = [{k: clean(v) for k, v in r.items()} for r in self.rows]
+        if units == "field":
+            rows = [to_field_units(r) for r in rows]
+        elif units != "si":
+            raise InputError("sweep", "units", units, "expected 'si' or 'field'")
+        return json.dumps(rows, indent=1)
 
 
 # --------------------------------------------------------------------------- output
@@ -226,6 +235,7 @@ class _Job:
 
     token: str
     scenario: Scenario
+    friction_zone: str = "all"
 
 
 _CACHE_SIZE = 4
@@ -258,7 +268,7 @@ def _run_chunk(job: _Job, cases: tuple) -> list[tuple[int, float, float, int]]:
     out = []
     for idx, mu, op, d in cases:
         try:
-            r = solve(prep, operation=op, friction=mu, bit_depth_m=d, profiles=False)
+            r = solve(prep, operation=op, friction=mu, friction_zone=job.friction_zone, bit_depth_m=d, profiles=False)
         except SolverError as e:  # say which case of the grid failed
             raise SolverError(f"sweep case friction={mu:g}, operation={op}, bit_depth_m={d:.2f}: {e}") from None
         out.append((idx, r.hookload_N, r.surface_torque_Nm, pid, bool(r.lock_up)))
@@ -346,13 +356,17 @@ def _client_for(address: str):
 
 def run_sweep(scenario_or_path: Scenario | str | os.PathLike, frictions, depths,
               operations=SWEEP_OPERATIONS, scheduler=None, progress: ProgressFn | None = None, *,
-              chunk_cases: int | None = None, num_workers: int | None = None) -> SweepResult:
+              chunk_cases: int | None = None, num_workers: int | None = None,
+              friction_zone: str = "all") -> SweepResult:
     """Broomstick grid: every (friction, operation, bit depth) solved with the scenario's motion.
 
     Parameters
     ----------
     scenario_or_path : Scenario or path of a scenario TOML
-    frictions : sequence of float (or "0.1,0.2") -- each replaces every friction factor of the hole
+    frictions : sequence of float (or "0.1,0.2") -- each replaces the friction factor of ``friction_zone``
+    friction_zone : "all" (every friction factor of the hole, default), "open" (the open hole below
+        ``hole.shoe_md_m``; the scenario's cased-hole values are kept: the usual broomstick) or
+        "cased" (MD 0 to the shoe; the open-hole values are kept)
     depths : int N (N depths evenly spaced in (0, TD], the last exactly TD) or a sequence of depths [m]
     operations : sequence of str (default trip_out, rotate, trip_in)
     scheduler : None or "auto" (default: a pilot chunk here, then local threads or processes,
@@ -368,6 +382,9 @@ def run_sweep(scenario_or_path: Scenario | str | os.PathLike, frictions, depths,
     """
     sc = scenario_or_path if isinstance(scenario_or_path, Scenario) else load_scenario(scenario_or_path)
     mus = parse_frictions(frictions)
+    if friction_zone not in FRICTION_ZONES:
+        raise InputError("sweep", "friction_zone", friction_zone, f"expected one of {', '.join(FRICTION_ZONES)}")
+    friction_for_zone(sc.hole.friction, sc.hole.shoe_md_m, mus[0], friction_zone, where="sweep")  # fails early
     ops = parse_operations(operations)
     motions = tuple(motion_for(sc, op).describe() for op in ops)  # fails here, before any worker starts
     total_md = float(sc.axis.total_md_m)
@@ -375,7 +392,7 @@ def run_sweep(scenario_or_path: Scenario | str | os.PathLike, frictions, depths,
     cases = [(i, mu, op, d) for i, (mu, op, d) in
              enumerate((mu, op, d) for mu in mus for op in ops for d in ds)]
     n = len(cases)
-    job = _Job(_token(sc), sc)
+    job = _Job(_token(sc) + ("" if friction_zone == "all" else f"-{friction_zone}"), sc, friction_zone)
     client, own_client, label = None, False, ""
     if scheduler is None or (isinstance(scheduler, str) and scheduler.strip().lower() == "auto"):
         scheduler = "auto"
@@ -438,7 +455,7 @@ def run_sweep(scenario_or_path: Scenario | str | os.PathLike, frictions, depths,
                  for (_, mu, op, d), (_, hl, tq, _pid, lk) in zip(cases, flat))
     return SweepResult(scenario_name=sc.name, total_md_m=total_md, frictions=mus, operations=ops, depths_m=ds,
                        rows=rows, motions=motions, model=sc.model.type, scheduler=label, chunks=len(chunks),
-                       processes=len({x[3] for x in flat}), elapsed_s=elapsed)
+                       processes=len({x[3] for x in flat}), elapsed_s=elapsed, friction_zone=friction_zone)
 
 
 def _split(cases: list, k: int) -> list[tuple]:

@@ -2,8 +2,10 @@
 
 Every reader converts to SI (m, rad) with :mod:`torquedrag.units` and raises exactly one
 :class:`~torquedrag.errors.InputError` per bad file, naming ``<file>:<line>``, the field,
-the value and what is expected.  After a survey is read, each dogleg above
-30 deg/30 m gives a :class:`SurveyWarning` (the data is kept; it may be real).
+the value and what is expected.  After a survey is read, implausible data (radians under a
+degree column, MD beyond 15 km under metres, doglegs above 30 deg/30 m, a single station
+jumping out of the path and back) is an error naming the line, unless the check is accepted
+(``accept_implausible``), when it is a :class:`SurveyWarning` and the data is kept.
 
 CSV rules (all readers): ``#`` starts a comment line, blank lines are skipped, the first
 other line is the header, delimiter ``,`` (``;`` or tab are detected from the header),
@@ -26,6 +28,7 @@ import numpy as np
 
 from .. import units
 from ..errors import InputError
+from ..plausibility import ImplausibleInputError, ImplausibleWarning, normalise
 from .survey import DistortionTable, Survey, XYZTable, dogleg_severity
 
 __all__ = [
@@ -39,14 +42,19 @@ __all__ = [
     "DLS_WARN_RAD_PER_M",
 ]
 
-#: dogleg severity above which a survey interval is reported [rad/m] (30 deg / 30 m).
+#: dogleg severity above which a survey interval is an error (check 'survey_dogleg') [rad/m] (30 deg / 30 m).
 DLS_WARN_RAD_PER_M = np.radians(30.0) / 30.0
+#: a station whose doglegs in and out both exceed this [rad/m] (10 deg / 30 m) while its neighbours
+#: join smoothly (< 1/4 of that) is an out-and-back spike: a typing error (check 'survey_dogleg')
+SPIKE_DLS_RAD_PER_M = np.radians(10.0) / 30.0
+#: deepest plausible MD [m]: the longest wells drilled reach about 15 km (check 'survey_units')
+MAX_PLAUSIBLE_MD_M = 15500.0
 
 _LAS_NULL = -999.25  # the LAS/Petrel "no value" marker; never a real azimuth
 
 
-class SurveyWarning(UserWarning):
-    """A survey that is valid but suspicious (e.g. a dogleg above 30 deg/30 m)."""
+class SurveyWarning(ImplausibleWarning):
+    """A suspicious survey the user accepted (``accept_implausible``), e.g. a dogleg above 30 deg/30 m."""
 
 
 # --------------------------------------------------------------------------- units
@@ -261,7 +269,7 @@ def _fields(where: str, line: str, delim: str) -> list[str]:
     return [f.strip() for f in row]
 
 
-def _read_table(path, quantities: list[_Quantity], what: str) -> _Table:
+def _read_table(path, quantities: list[_Quantity], what: str, length_unit: str | None = None) -> _Table:
     """Parse a delimited text table into the requested quantities (file units) with line numbers."""
     p = _path_of(path)
     where = str(p)
@@ -332,10 +340,17 @@ def _read_table(path, quantities: list[_Quantity], what: str) -> _Table:
         if unit is None:
             if q.kind == "angle":
                 unit = "deg"
+            elif length_unit is not None:
+                unit = length_unit
             else:
                 raise InputError(hwhere, f"column {k + 1} {name!r}", name,
                                  f"{q.key} has no unit (m or ft is ambiguous); name it {q.key}_m or "
-                                 f"{q.key}_ft, or e.g. '{name} [m]' / '{name} [ft]'")
+                                 f"{q.key}_ft, or e.g. '{name} [m]' / '{name} [ft]', or give the unit "
+                                 "(--survey-units ft / trajectory.length_unit = \"ft\")")
+        elif q.kind == "length" and length_unit is not None and _unit_of("length", unit) != length_unit:
+            raise InputError(hwhere, f"column {k + 1} {name!r}", name,
+                             f"the header says {unit!r} but the length unit given is {length_unit!r}; "
+                             "drop one")
         canon = _unit_of(q.kind, unit)
         if canon is None:
             accepted = "m, ft, usft" if q.kind == "length" else "deg, rad"
@@ -420,19 +435,75 @@ _INC_EXPECTED = "inclination must be within [0, 180] deg ([0, pi] rad)"
 _NULL_EXPECTED = "this is the LAS null value (no data), not an azimuth; fill the station or remove it"
 
 
-def _warn_doglegs(survey: Survey, where_of, stacklevel: int) -> None:
+def _length_unit(length_unit) -> str | None:
+    if length_unit is None:
+        return None
+    canon = _unit_of("length", str(length_unit))
+    if canon is None:
+        raise InputError("survey", "length unit", length_unit, "expected one of m, ft, usft")
+    return canon
+
+
+def _implausible(accepted, where: str, field: str, value, expected: str, stacklevel: int) -> None:
+    """Raise ImplausibleInputError (check 'survey_dogleg'/'survey_units'), or warn SurveyWarning if accepted."""
+    check = "survey_dogleg" if "dogleg" in field else "survey_units"
+    if check in accepted:
+        warnings.warn(SurveyWarning(f"{where}: {field} = {value}: {expected} (accepted: {check})"),
+                      stacklevel=stacklevel + 1)
+        return
+    raise ImplausibleInputError(where, field, value, expected, check)
+
+
+def _check_units(survey: Survey, where_of, accepted, stacklevel: int, *, md_col=None, inc_col=None,
+                 azi_col=None, inc_file=None, azi_file=None) -> None:
+    """Radians read as degrees, feet read as metres (check 'survey_units')."""
+    n = len(survey.md_m)
+    if inc_col is not None and inc_col.unit == "deg" and n >= 3:
+        inc, azi = np.asarray(inc_file), np.asarray(azi_file)
+        if (inc.max() <= np.pi / 2 + 0.01 and inc.max() >= 0.05 and azi.min() >= -0.01
+                and azi.max() <= 2 * np.pi + 0.01):
+            _implausible(accepted, where_of(int(np.argmax(inc))), inc_col.label(), float(inc.max()),
+                         f"every inclination is in [0, pi/2] and every azimuth in [0, 2 pi] ({azi_col.label()}): "
+                         "radians read as degrees? name the columns inc_rad and azi_rad", stacklevel + 1)
+    deep = survey.md_m[-1]
+    md_unit = md_col.unit if md_col is not None else "m"
+    if md_unit == "m" and deep > MAX_PLAUSIBLE_MD_M:
+        _implausible(accepted, where_of(n - 1), md_col.label() if md_col is not None else "md", float(deep),
+                     f"{deep:.0f} m MD is deeper than any well drilled (about 15 km): feet under a metre header? "
+                     "name the column md_ft (or pass --survey-units ft / trajectory.length_unit = \"ft\")",
+                     stacklevel + 1)
+
+
+def _check_doglegs(survey: Survey, where_of, accepted, stacklevel: int) -> None:
+    """Doglegs above 30 deg/30 m, and out-and-back single-station spikes (check 'survey_dogleg')."""
+    md, inc, azi = survey.md_m, survey.inc_rad, survey.azi_rad
     with np.errstate(all="ignore"):
-        dls = dogleg_severity(survey.md_m, survey.inc_rad, survey.azi_rad)
+        dls = dogleg_severity(md, inc, azi)
+
+    def line_of(i):
+        return where_of(i).rsplit(":", 1)[-1]
+
+    for i in range(1, len(md) - 1):
+        d_in, d_out = dls[i - 1], dls[i]
+        if d_in > SPIKE_DLS_RAD_PER_M and d_out > SPIKE_DLS_RAD_PER_M:
+            with np.errstate(all="ignore"):
+                direct = dogleg_severity(md[[i - 1, i + 1]], inc[[i - 1, i + 1]], azi[[i - 1, i + 1]])[0]
+            if direct < 0.25 * min(d_in, d_out):
+                _implausible(accepted, where_of(i), "station dogleg",
+                             f"{np.degrees(d_in) * 30:.1f} in / {np.degrees(d_out) * 30:.1f} out deg/30 m",
+                             f"the station at MD {md[i]:.2f} m (inclination {np.degrees(inc[i]):.2f} deg, azimuth "
+                             f"{np.degrees(azi[i]):.2f} deg) jumps out of a path whose neighbours join at "
+                             f"{np.degrees(direct) * 30:.1f} deg/30 m: a typing error? fix or remove the station",
+                             stacklevel + 1)
     for i in np.flatnonzero(dls > DLS_WARN_RAD_PER_M):
-        a, b = where_of(int(i)), where_of(int(i) + 1).rsplit(":", 1)[-1]
-        warnings.warn(SurveyWarning(
-            f"{a}-{b}: dogleg severity {np.degrees(dls[i]) * 30.0:.1f} deg/30 m between MD "
-            f"{survey.md_m[i]:.2f} m and {survey.md_m[i + 1]:.2f} m exceeds 30 deg/30 m; "
-            "check for a typo or a unit mix-up (ft vs m, rad vs deg)"), stacklevel=stacklevel + 1)
+        a, b = where_of(int(i)), line_of(int(i) + 1)
+        _implausible(accepted, f"{a}-{b}", "dogleg severity", f"{np.degrees(dls[i]) * 30.0:.1f} deg/30 m",
+                     f"between MD {md[i]:.2f} m and {md[i + 1]:.2f} m exceeds 30 deg/30 m; "
+                     "check for a typo or a unit mix-up (ft vs m, rad vs deg)", stacklevel + 1)
 
 
-def _survey_csv(path) -> tuple[Survey, object]:
-    t = _read_table(path, [_MD, _INC, _AZI], "survey station")
+def _survey_csv(path, length_unit=None) -> tuple[Survey, object, dict]:
+    t = _read_table(path, [_MD, _INC, _AZI], "survey station", length_unit=_length_unit(length_unit))
     c = t.columns
     if len(t.lines) < 2:
         raise InputError(t.at(0), "stations", len(t.lines), "expected at least two survey stations")
@@ -449,21 +520,34 @@ def _survey_csv(path) -> tuple[Survey, object]:
         s = Survey(t.si("md"), np.clip(inc, 0.0, np.pi), t.si("azi"), source=t.where)
     except InputError as e:
         raise _remap(e, t.where, t.lines) from None
-    return s, t.at
+    info = dict(md_col=c["md"], inc_col=c["inc"], azi_col=c["azi"], inc_file=t.values["inc"],
+                azi_file=t.values["azi"])
+    return s, t.at, info
 
 
-def read_survey_csv(path) -> Survey:
+def _checked(s: Survey, where_of, info: dict, accept_implausible, stacklevel: int) -> Survey:
+    accepted = normalise(accept_implausible, "accept_implausible")
+    _check_units(s, where_of, accepted, stacklevel + 1, **info)
+    _check_doglegs(s, where_of, accepted, stacklevel + 1)
+    return s
+
+
+def read_survey_csv(path, *, length_unit: str | None = None, accept_implausible=()) -> Survey:
     """Read a survey CSV (MD, inclination, azimuth) into a :class:`Survey` [m, rad].
 
     Columns (case-insensitive): ``md_m`` / ``md_ft`` / ``md_usft`` (also ``MD [ft]``,
     ``Measured Depth (m)``), ``inc_deg`` / ``inc_rad`` (``Inc``, ``Incl``, ``Inclination``),
     ``azi_deg`` / ``azi_rad`` (``Azi``, ``Azim``, ``Azimuth``).  Other columns are ignored.
-    Azimuth is wrapped into [0, 360) deg.  Warns :class:`SurveyWarning` for doglegs above
-    30 deg/30 m.  Raises :class:`InputError` naming file, line, column and value.
+    ``length_unit`` ('m', 'ft', 'usft') is the unit of an MD column without one.
+    Azimuth is wrapped into [0, 360) deg.  Implausible surveys (radians under degree columns,
+    MD beyond 15 km under metres, doglegs above 30 deg/30 m, single-station spikes) raise
+    :class:`~torquedrag.plausibility.ImplausibleInputError` naming file and line, or warn
+    :class:`SurveyWarning` for the checks named in ``accept_implausible`` ('survey_units',
+    'survey_dogleg', 'all').  Every other problem raises :class:`InputError` naming file, line,
+    column and value.
     """
-    s, where_of = _survey_csv(path)
-    _warn_doglegs(s, where_of, stacklevel=2)
-    return s
+    s, where_of, info = _survey_csv(path, length_unit)
+    return _checked(s, where_of, info, accept_implausible, stacklevel=2)
 
 
 def read_xyz_csv(path) -> XYZTable:
@@ -614,7 +698,7 @@ def _parse_witsml(path: Path) -> _WitsmlHandler:
     return h
 
 
-def _survey_witsml(path) -> tuple[Survey, object]:
+def _survey_witsml(path) -> tuple[Survey, object, dict]:
     p = _path_of(path)
     where = str(p)
     h = _parse_witsml(p)
@@ -662,31 +746,36 @@ def _survey_witsml(path) -> tuple[Survey, object]:
         s = Survey(si["md"], np.clip(si["incl"], 0.0, np.pi), si["azi"], source=where)
     except InputError as e:
         raise _remap(e, where, lines) from None
-    return s, where_of
+    md_unit = {_witsml_unit("length", x["md"]["uom"])[0] for x in st}
+    md_col = _Column(0, "<md>", "m" if md_unit == {"m"} else "ft", 1.0)
+    return s, where_of, dict(md_col=md_col)
 
 
-def read_witsml_trajectory(path) -> Survey:
+def read_witsml_trajectory(path, *, accept_implausible=()) -> Survey:
     """Read a WITSML 1.4.1.1 ``trajectory`` XML file into a :class:`Survey` [m, rad].
 
     Stations are ``trajectoryStation`` elements with ``md``, ``incl``, ``azi`` children and
     a ``uom`` attribute (``m``/``ft``/``ftUS``; ``dega``/``rad``/``mrad``).  They must be
     in increasing MD order as given.  The namespace ``http://www.witsml.org/schemas/1series``
-    is optional.  DOCTYPE/ENTITY declarations are rejected (no entity expansion).
+    is optional.  DOCTYPE/ENTITY declarations are rejected (no entity expansion).  The
+    plausibility checks are those of :func:`read_survey_csv`.
     """
-    s, where_of = _survey_witsml(path)
-    _warn_doglegs(s, where_of, stacklevel=2)
-    return s
+    s, where_of, info = _survey_witsml(path)
+    return _checked(s, where_of, info, accept_implausible, stacklevel=2)
 
 
-def read_survey(path) -> Survey:
-    """Read a survey file: ``.xml`` / ``.witsml`` as WITSML 1.4.1.1, anything else as CSV."""
+def read_survey(path, *, length_unit: str | None = None, accept_implausible=()) -> Survey:
+    """Read a survey file: ``.xml`` / ``.witsml`` as WITSML 1.4.1.1, anything else as CSV
+    (``length_unit`` and ``accept_implausible`` as in :func:`read_survey_csv`)."""
     p = _path_of(path)
     if p.suffix.lower() in (".xml", ".witsml"):
-        s, where_of = _survey_witsml(p)
+        if length_unit is not None:
+            raise InputError(str(p), "length unit", length_unit, "WITSML gives the unit in each uom attribute; "
+                                                                 "drop --survey-units / trajectory.length_unit")
+        s, where_of, info = _survey_witsml(p)
     else:
-        s, where_of = _survey_csv(p)
-    _warn_doglegs(s, where_of, stacklevel=2)
-    return s
+        s, where_of, info = _survey_csv(p, length_unit)
+    return _checked(s, where_of, info, accept_implausible, stacklevel=2)
 
 
 def write_survey_csv(survey: Survey, path, comment: str | None = None) -> Path:

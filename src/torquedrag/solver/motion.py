@@ -9,12 +9,16 @@ import numpy as np
 from ..errors import InputError, check_finite
 from ..units import RPM
 
-OPERATIONS = ("trip_out", "trip_in", "rotate", "drill")
+OPERATIONS = ("trip_out", "trip_in", "rotate", "drill", "slide")
+#: operations on bottom (weight and torque on bit apply)
+ON_BOTTOM = ("drill", "slide")
 
 #: default tripping speed when only the operation is given [m/s] (about 1000 ft/h)
 DEFAULT_TRIP_SPEED_m_per_s = 0.3
 #: default rotary speed for 'rotate' and 'drill' [1/min]
 DEFAULT_RPM = 60.0
+#: default rate of penetration for 'drill' and 'slide' [m/h] (about 65 ft/h)
+DEFAULT_ROP_m_per_h = 20.0
 
 
 @dataclass(frozen=True)
@@ -63,12 +67,16 @@ class Motion:
 
     @classmethod
     def for_operation(cls, operation: str, *, r_ref_m: float, nu: float | None = None,
-                      axial_velocity_m_per_s: float | None = None, rpm: float | None = None) -> "Motion":
+                      axial_velocity_m_per_s: float | None = None, rpm: float | None = None,
+                      rop_m_per_h: float | None = None) -> "Motion":
         """Build the motion of an operation.
 
         trip_out: pulling (a > 0); trip_in: lowering (a < 0); rotate: a = 0, rotating;
-        drill: rotating while moving down at the given rate of penetration (default 0).
-        ``nu`` and (``axial_velocity_m_per_s``, ``rpm``) are alternatives.
+        drill: rotating (default 60 rpm) while moving down at the rate of penetration
+        (a = -ROP, default 20 m/h); slide: drilling with a mud motor and the string not
+        rotating (a = -ROP, rpm = 0: all friction is axial).  ``drill`` with rpm = 0 is a slide
+        (its motion is labelled 'slide').  ``nu`` and (``axial_velocity_m_per_s`` or
+        ``rop_m_per_h``, ``rpm``) are alternatives; ROP is a drilling speed (drill/slide only).
         """
         if operation not in OPERATIONS:
             raise InputError("operation", "type", operation, f"expected one of {', '.join(OPERATIONS)}")
@@ -76,14 +84,31 @@ class Motion:
             raise InputError("operation", "nu", nu, "give either nu or axial_velocity_m_per_s, not both")
         if nu is not None and rpm is not None:
             raise InputError("operation", "nu", nu, "give either nu or rpm, not both")
-        direction = {"trip_out": 1, "trip_in": -1, "rotate": 0, "drill": -1}[operation]
+        if rop_m_per_h is not None:
+            rop = check_finite("operation", "rop_m_per_h", rop_m_per_h)
+            if operation not in ON_BOTTOM:
+                raise InputError("operation", "rop_m_per_h", rop_m_per_h,
+                                 f"a rate of penetration applies to drill/slide, not {operation}; "
+                                 "use axial_velocity_m_per_s for tripping")
+            if nu is not None or axial_velocity_m_per_s is not None:
+                raise InputError("operation", "rop_m_per_h", rop_m_per_h,
+                                 "give either rop_m_per_h or nu/axial_velocity_m_per_s, not both")
+            if rop < 0:
+                raise InputError("operation", "rop_m_per_h", rop_m_per_h,
+                                 "expected ROP >= 0 m/h (drilling moves the string down)")
+            axial_velocity_m_per_s = rop / 3600.0
+        direction = {"trip_out": 1, "trip_in": -1, "rotate": 0, "drill": -1, "slide": -1}[operation]
         if nu is not None:
             if operation == "rotate" and nu != 0:
                 raise InputError("operation", "nu", nu, "rotate has no axial motion: use nu = 0 or trip_out/trip_in")
+            if operation == "slide":
+                raise InputError("operation", "nu", nu, "slide has no string rotation (nu is infinite): "
+                                                        "give rop_m_per_h, or use drill")
             return cls.from_nu(nu, direction, r_ref_m, operation)
         if axial_velocity_m_per_s is None:
+            rop_default = DEFAULT_ROP_m_per_h / 3600.0
             speed = {"trip_out": DEFAULT_TRIP_SPEED_m_per_s, "trip_in": DEFAULT_TRIP_SPEED_m_per_s,
-                     "rotate": 0.0, "drill": 0.0}[operation]
+                     "rotate": 0.0, "drill": rop_default, "slide": rop_default}[operation]
         else:
             speed = abs(check_finite("operation", "axial_velocity_m_per_s", axial_velocity_m_per_s))
             if operation == "rotate" and speed != 0:
@@ -92,9 +117,19 @@ class Motion:
         if rpm is None:
             rpm = DEFAULT_RPM if operation in ("rotate", "drill") else 0.0
         rpm = check_finite("operation", "rpm", rpm)
-        if operation in ("rotate", "drill") and rpm <= 0:
-            raise InputError("operation", "rpm", rpm, f"{operation} needs rpm > 0")
-        return cls(direction * speed + 0.0, rpm, None, operation)
+        if operation == "rotate" and rpm <= 0:
+            raise InputError("operation", "rpm", rpm, "rotate needs rpm > 0 (without rotation nothing moves)")
+        if operation == "drill" and rpm < 0:
+            raise InputError("operation", "rpm", rpm, "drill needs rpm >= 0 (rpm 0 = slide drilling with a motor)")
+        if operation == "slide" and rpm != 0:
+            raise InputError("operation", "rpm", rpm, "slide means the string does not rotate (rpm 0); "
+                                                      "use drill for rotary drilling")
+        if operation in ON_BOTTOM and rpm == 0 and speed == 0:
+            raise InputError("operation", "rop_m_per_h", 0.0,
+                             "sliding at zero ROP is a string at rest (no friction in a quasi-static solve); "
+                             "give ROP > 0")
+        label = "slide" if operation == "drill" and rpm == 0 else operation
+        return cls(direction * speed + 0.0, rpm, None, label)
 
     def shares(self, r_m, v_reg_m_per_s: float):
         """Axial share a/|v| and rotary speed share omega r/|v| at contact radii ``r_m``."""

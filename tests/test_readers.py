@@ -26,6 +26,7 @@ from torquedrag.geometry.io import (
     write_survey_csv,
 )
 from torquedrag.geometry.survey import Survey
+from torquedrag.plausibility import ImplausibleInputError
 
 DATA = Path(__file__).parent / "data"
 SCENARIO = Path(__file__).parents[1] / "scenarios" / "real" / "survey_vertical_top.csv"
@@ -199,13 +200,13 @@ def test_inclination_out_of_range(tmp_path, inc, unit):
 
 
 def test_inclination_limits_are_allowed(tmp_path):
-    s = read_survey_csv(write(tmp_path, HEADER + "0,0,0\n30000,180,0\n"))
+    s = read_survey_csv(write(tmp_path, HEADER + "0,0,0\n3000,180,0\n"))
     assert s.inc_rad[-1] == math.pi  # 180 deg is exactly pi after conversion
 
 
 def test_inclination_rounded_just_past_pi_is_clipped(tmp_path):
     # 3.14159265359 rad is pi rounded to 11 decimals (2e-13 rad above pi): a rounding artefact, not bad data
-    s = read_survey_csv(write(tmp_path, "md_m,inc_rad,azi_rad\n0,0,0\n30000,3.14159265359,0\n"))
+    s = read_survey_csv(write(tmp_path, "md_m,inc_rad,azi_rad\n0,0,0\n3000,3.14159265359,0\n"))
     assert s.inc_rad[-1] == math.pi
 
 
@@ -250,8 +251,10 @@ def test_feet_and_radians_are_converted(tmp_path):
 ])
 @pytest.mark.filterwarnings("ignore::torquedrag.geometry.io.SurveyWarning")  # 1 rad over 100 ft is a big dogleg
 def test_header_variants(tmp_path, md, inc, azi, md_factor, ang_factor):
+    # the same numbers under degree and radian headers: small degree values look like radians
+    # (check survey_units) and radians are big doglegs (survey_dogleg): both accepted here
     p = write(tmp_path, f'"{md}","{inc}",TVD [m],"{azi}",DLS (deg/30m)\n0,0,0,0,0\n100,1,99,2,0\n250,1.5,240,3,0\n')
-    s = read_survey_csv(p)
+    s = read_survey_csv(p, accept_implausible="all")
     assert np.allclose(s.md_m, np.array([0, 100, 250]) * md_factor, rtol=1e-15)
     assert np.allclose(s.inc_rad, np.array([0, 1, 1.5]) * ang_factor, rtol=1e-15)
     assert np.allclose(s.azi_rad, np.array([0, 2, 3]) * ang_factor, rtol=1e-15)
@@ -320,14 +323,20 @@ def test_round_trip_of_written_csv(tmp_path):
 
 # --------------------------------------------------------------------------- dogleg warnings
 
-def test_absurd_dogleg_warns_with_file_interval_and_dls(tmp_path):
+def test_absurd_dogleg_is_an_error_naming_file_interval_and_dls(tmp_path):
     p = write(tmp_path, HEADER + "0,0,0\n30,0,0\n60,40,0\n90,40,0\n")
+    with pytest.raises(ImplausibleInputError) as ei:
+        read_survey_csv(p)
+    msg = str(ei.value)
+    # hand value: inclination 0 -> 40 deg in the same vertical plane over 30 m = 40 deg/30 m
+    assert f"{p}:3-4" in msg and "40.0 deg/30 m" in msg and "30.00 m and 60.00 m" in msg
+    assert "survey_dogleg" in msg and "\n" not in msg
+    # accepted: kept, only warned, with the same facts
     with pytest.warns(SurveyWarning) as rec:
-        s = read_survey_csv(p)
-    assert len(s.md_m) == 4  # kept, only warned
+        s = read_survey_csv(p, accept_implausible=["survey_dogleg"])
+    assert len(s.md_m) == 4
     assert len(rec) == 1
     msg = str(rec[0].message)
-    # hand value: inclination 0 -> 40 deg in the same vertical plane over 30 m = 40 deg/30 m
     assert str(p) in msg and "40.0 deg/30 m" in msg and "30.00 m and 60.00 m" in msg
     assert f"{p}:3-4" in msg
 
@@ -340,14 +349,14 @@ def test_normal_survey_does_not_warn(tmp_path):
         read_survey_csv(SCENARIO)
 
 
-def test_dogleg_warning_from_witsml_and_dispatch(tmp_path):
+def test_dogleg_error_from_witsml_and_dispatch(tmp_path):
     xml = _witsml([("0", "0", "0"), ("30", "0", "0"), ("60", "45", "0")])
     p = write(tmp_path, xml, "t.xml")
-    with pytest.warns(SurveyWarning, match="45.0 deg/30 m"):
+    with pytest.raises(ImplausibleInputError, match="45.0 deg/30 m"):
         read_survey(p)
+    with pytest.warns(SurveyWarning, match="45.0 deg/30 m"):
+        read_survey(p, accept_implausible="all")
 
-
-# --------------------------------------------------------------------------- WITSML
 
 NS = "http://www.witsml.org/schemas/1series"
 
@@ -671,8 +680,8 @@ def test_valid_random_surveys_round_trip_through_csv(scratch, survey, unit):
     p = write(scratch, f"md_{unit},inc_deg,azi_deg\n{rows}\n", "rt.csv")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SurveyWarning)
-        s = read_survey_csv(p)
-        s2 = read_survey_csv(write_survey_csv(s, scratch / "rt2.csv"))
+        s = read_survey_csv(p, accept_implausible="all")  # random angles: any dogleg
+        s2 = read_survey_csv(write_survey_csv(s, scratch / "rt2.csv"), accept_implausible="all")
     f = 1.0 if unit == "m" else FT
     assert np.array_equal(s.md_m, md * f)
     assert np.allclose(s.inc_rad, inc_deg * DEG, rtol=1e-15, atol=0)

@@ -45,8 +45,10 @@ __all__ = [
 #: dogleg severity above which a survey interval is an error (check 'survey_dogleg') [rad/m] (30 deg / 30 m).
 DLS_WARN_RAD_PER_M = np.radians(30.0) / 30.0
 #: a station whose doglegs in and out both exceed this [rad/m] (10 deg / 30 m) while its neighbours
-#: join smoothly (< 1/4 of that) is an out-and-back spike: a typing error (check 'survey_dogleg')
+#: join smoothly (< 1/4 of the smaller) is an out-and-back spike: a typing error (check 'survey_dogleg')
 SPIKE_DLS_RAD_PER_M = np.radians(10.0) / 30.0
+#: ... or whose dogleg angles in and out both exceed 10 deg at any station spacing
+SPIKE_ANGLE_RAD = np.radians(10.0)
 #: deepest plausible MD [m]: the longest wells drilled reach about 15 km (check 'survey_units')
 MAX_PLAUSIBLE_MD_M = 15500.0
 
@@ -483,9 +485,12 @@ def _check_doglegs(survey: Survey, where_of, accepted, stacklevel: int) -> None:
     def line_of(i):
         return where_of(i).rsplit(":", 1)[-1]
 
+    beta = dls * np.diff(md)  # dogleg angles [rad]
     for i in range(1, len(md) - 1):
         d_in, d_out = dls[i - 1], dls[i]
-        if d_in > SPIKE_DLS_RAD_PER_M and d_out > SPIKE_DLS_RAD_PER_M:
+        steep = d_in > SPIKE_DLS_RAD_PER_M and d_out > SPIKE_DLS_RAD_PER_M
+        wide = beta[i - 1] > SPIKE_ANGLE_RAD and beta[i] > SPIKE_ANGLE_RAD
+        if steep or wide:
             with np.errstate(all="ignore"):
                 direct = dogleg_severity(md[[i - 1, i + 1]], inc[[i - 1, i + 1]], azi[[i - 1, i + 1]])[0]
             if direct < 0.25 * min(d_in, d_out):

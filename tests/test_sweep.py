@@ -217,3 +217,64 @@ def test_cli_errors_are_one_line_exit_2(tmp_path, capsys):
     deep.write_text("bit_depth_m,operation,hookload_N\n100,trip_out,1e5\n99999,trip_in,1e5\n")
     assert main(["sweep", str(IDEAL), "--measured", str(deep), "--png", str(tmp_path / "b.png")]) == 2
     assert f"{deep}:3: bit_depth_m = 99999.0" in capsys.readouterr().err
+
+
+def test_friction_open_varies_open_hole_with_cased_fixed_closed_form(capsys):
+    # The usual broomstick: open-hole mu varied, cased mu (0.25, the scenario's) kept above the
+    # shoe at 800 m.  Closed form on the straight slant (Aadnoey et al. 2010, straight section):
+    #   trip out/in: hookload = w L cos I +- s_a w sin I (mu_c min(L, 800) + mu_o max(L - 800, 0))
+    #   rotate:      torque   = s_r w sin I r (mu_c min(L, 800) + mu_o max(L - 800, 0))
+    res = sw.run_sweep(SLANT, (0.1, 0.4), 8, scheduler="sync", friction_zone="open")
+    a, v_reg, mu_c, shoe = 0.3, 1e-3, 0.25, 800.0
+    wr = 60.0 * 2 * math.pi / 60.0 * R_M
+    s_a = a / math.sqrt(a * a + v_reg * v_reg)
+    s_r = wr / math.sqrt(wr * wr + v_reg * v_reg)
+    assert res.friction_zone == "open"
+    for row in res.rows:
+        L, mu_o = row["bit_depth_m"], row["friction"]
+        mu_l = mu_c * min(L, shoe) + mu_o * max(L - shoe, 0.0)
+        base = W_N_PER_M * L * math.cos(INC_RAD)
+        fr = W_N_PER_M * math.sin(INC_RAD) * mu_l
+        want_h = {"trip_out": base + s_a * fr, "trip_in": base - s_a * fr, "rotate": base}[row["operation"]]
+        want_q = s_r * fr * R_M if row["operation"] == "rotate" else 0.0
+        assert row["hookload_N"] == pytest.approx(want_h, rel=1e-9)
+        assert row["surface_torque_Nm"] == pytest.approx(want_q, rel=1e-9, abs=1e-9)
+    # the shallow depths (all cased) do not depend on the open-hole factor
+    d1, h1, _ = res.curve(0.1, "trip_out")
+    d4, h4, _ = res.curve(0.4, "trip_out")
+    assert np.array_equal(h1[d1 <= shoe], h4[d4 <= shoe]) and (h4[d4 > shoe] > h1[d1 > shoe]).all()
+    # CLI: --friction-open and --friction open=... give the same rows as the API
+    rows = []
+    for flag in (["--friction-open", "0.1,0.4"], ["--friction", "open=0.1,0.4"]):
+        assert main(["sweep", str(SLANT), *flag, "--depths", "8", "--scheduler", "sync", "--json", "--no-progress"]) == 0
+        rows.append(json.loads(capsys.readouterr().out))
+    assert rows[0] == rows[1]
+    assert [r["hookload_N"] for r in rows[0]] == pytest.approx([r["hookload_N"] for r in res.rows], rel=1e-12)
+
+
+def test_friction_cased_and_zone_errors(capsys):
+    res = sw.run_sweep(SLANT, (0.1,), [2000.0], operations=("trip_out",), scheduler="sync", friction_zone="cased")
+    s_a = 0.3 / math.sqrt(0.09 + 1e-6)
+    want = W_N_PER_M * 2000 * math.cos(INC_RAD) + s_a * W_N_PER_M * math.sin(INC_RAD) * (0.1 * 800 + 0.25 * 1200)
+    assert res.rows[0]["hookload_N"] == pytest.approx(want, rel=1e-9)
+    with pytest.raises(InputError, match="shoe_md_m"):  # the paper well has no shoe
+        sw.run_sweep(IDEAL, (0.1,), 2, scheduler="sync", friction_zone="open")
+    assert main(["sweep", str(IDEAL), "--friction-open", "0.1"]) == 2
+    assert "hole.shoe_md_m" in capsys.readouterr().err
+    assert main(["sweep", str(SLANT), "--friction", "0.1", "--friction-open", "0.2"]) == 2
+    assert "give one of" in capsys.readouterr().err
+
+
+def test_sweep_units_field_json_and_table(capsys):
+    si = sw.run_sweep(SLANT, (0.2,), 2, operations=("trip_out",), scheduler="sync")
+    field = json.loads(si.to_json(units="field"))
+    for a, b in zip(si.rows, field):
+        assert b["hookload_klbf"] == pytest.approx(a["hookload_N"] / 4448.2216, rel=1e-8)
+        assert b["surface_torque_kft_lbf"] == pytest.approx(a["surface_torque_Nm"] / 1355.8179, rel=1e-7)
+        assert b["bit_depth_ft"] == pytest.approx(a["bit_depth_m"] / 0.3048, rel=1e-12)
+        assert b["friction"] == a["friction"] and b["operation"] == a["operation"]
+    assert main(["sweep", str(SLANT), "--friction", "0.2", "--depths", "2", "--operations", "trip_out",
+                 "--scheduler", "sync", "--units", "field", "--no-progress"]) == 0
+    out = capsys.readouterr().out
+    assert "hookload [klbf]" in out and f"{si.rows[-1]['hookload_N'] / 4448.2216:.2f}" in out
+    assert f"TD = {2000 / 0.3048:.1f} ft" in out

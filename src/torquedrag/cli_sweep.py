@@ -99,7 +99,7 @@ def run_sweep_cli(args) -> int:
     for flag, path, ext in (("--png", args.png, (".png",)), ("--out", args.out, (".parquet", ".csv"))):
         if path and not path.lower().endswith(ext):
             raise InputError(flag, "file", path, f"expected a file name ending in {' or '.join(ext)}")
-    measured = read_measured_csv(args.measured) if args.measured else None
+    measured = read_measured_csv(args.measured, accept_implausible=sc.accept_implausible) if args.measured else None
     if measured is not None:
         td_m = sc.axis.total_md_m
         for i, d in enumerate(measured.bit_depth_m):

@@ -325,3 +325,50 @@ def test_calibrate_newtons_under_kn_header_is_an_error(tmp_path, capsys):
                    for L in (1000.0, 1500.0, 2000.0))
     h.write_text("bit_depth_m,operation,hookload_kN\n" + rows)
     assert calibrate(SLANT, h, separate_open_hole=False).value("mu") == pytest.approx(0.2, abs=1e-6)
+
+
+# --------------------------------------------------------------------------- sliding: closed form and motions
+
+def test_slide_on_the_straight_slant_matches_the_closed_form():
+    # Straight 30 deg hole, w = 250 N/m, mu = 0.25, sliding down at ROP with WOB below the
+    # sinusoidal load (Dawson-Paslay ~118 kN): contact N = w sin I everywhere and all of the
+    # friction is axial, opposing the downward motion (Johancsik 1984, straight section):
+    #   hookload = w L cos I - s_a mu w L sin I - WOB,  s_a = ROP / sqrt(ROP^2 + v_reg^2);
+    # surface torque = TOB (no rotation, no torsional friction).
+    sc = td.load_scenario(SLANT)
+    L, w, inc, mu, wob, tob = 2000.0, 250.0, math.radians(30.0), 0.25, 5.0e4, 4.0e3
+    rop = 36.0  # m/h = 10 mm/s
+    a = rop / 3600.0
+    s_a = a / math.sqrt(a * a + 1e-3 ** 2)
+    r = td.solve(sc, operation="slide", weight_on_bit_N=wob, torque_on_bit_Nm=tob, rop_m_per_h=rop)
+    assert r.hookload_N == pytest.approx(w * L * math.cos(inc) - s_a * mu * w * L * math.sin(inc) - wob, rel=1e-9)
+    assert r.surface_torque_Nm == pytest.approx(tob, rel=1e-12)
+    assert r.motion.axial_velocity_m_per_s == pytest.approx(-a, rel=1e-12)
+    same = td.solve(sc, operation="drill", rpm=0.0, weight_on_bit_N=wob, torque_on_bit_Nm=tob, rop_m_per_h=rop)
+    assert same.hookload_N == r.hookload_N and same.operation == "slide"
+    # the note appears when the regularisation takes more than 0.5 % off: 10 mm/s gives 0.496 %,
+    # 10 m/h (2.8 mm/s) 6.0 %
+    assert not any("regularisation" in n for n in r.notes)
+    slow = td.solve(sc, operation="slide", rop_m_per_h=10.0, profiles=False)
+    share = (10 / 3600) / math.hypot(10 / 3600, 1e-3)
+    assert any(f"{100 * share:.1f} % of Coulomb" in n for n in slow.notes)
+
+
+def test_drilling_motions_keep_the_scenarios_rop_and_rpm(tmp_path):
+    body = SI_BODY.replace('rpm = 60.0\n', 'rpm = 90.0\nrop_ft_per_h = 50.0\n')
+    sc = td.load_scenario(scenario(tmp_path, body))
+    assert sc.operation.rop_m_per_h == pytest.approx(50 * 0.3048, rel=1e-12)
+    m = td.motion_for(sc)
+    assert m.rpm == 90.0 and m.axial_velocity_m_per_s == pytest.approx(-50 * 0.3048 / 3600, rel=1e-12)
+    m = td.motion_for(sc, "drill", rpm=0.0)  # rpm changed, ROP kept: a slide at the scenario's ROP
+    assert m.operation == "slide" and m.axial_velocity_m_per_s == pytest.approx(-50 * 0.3048 / 3600, rel=1e-12)
+    m = td.motion_for(sc, "drill", rop_m_per_h=10.0)  # ROP changed, rpm kept
+    assert m.rpm == 90.0 and m.axial_velocity_m_per_s == pytest.approx(-10 / 3600, rel=1e-12)
+    m = td.motion_for(sc, "slide")
+    assert m.rpm == 0.0 and m.axial_velocity_m_per_s == pytest.approx(-50 * 0.3048 / 3600, rel=1e-12)
+    assert td.motion_for(sc, "trip_out").axial_velocity_m_per_s == pytest.approx(0.3)  # trips: not the ROP
+    with pytest.raises(InputError, match="given twice"):
+        td.load_scenario(scenario(tmp_path, body.replace("rop_ft_per_h = 50.0", "rop_ft_per_h = 50.0\nrop_m_per_h = 15.0"),
+                                  "two.toml"))
+    with pytest.raises(InputError, match="slide means the string does not rotate"):
+        td.load_scenario(scenario(tmp_path, body.replace('type = "drill"', 'type = "slide"'), "slide.toml"))

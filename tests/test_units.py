@@ -50,3 +50,16 @@ def test_to_field_units_renames_and_converts():
     assert f["buckling_md_ft"]["helical"] == [pytest.approx([1000.0, 2000.0], rel=1e-12)]
     assert f["operation"] == "trip_out" and f["lock_up"] is False and f["nu"] is None and f["rpm"] == 60.0
     assert not any(k.endswith(("_N", "_m", "_Nm")) for k in f)
+
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+
+@settings(max_examples=200, deadline=None)
+@given(x=st.floats(-1e9, 1e9, allow_nan=False), kind=st.sampled_from(sorted(U.CLI_UNITS)), data=st.data(),
+       space=st.sampled_from(["", " "]))
+def test_parse_quantity_is_number_times_factor(x, kind, data, space):
+    unit = data.draw(st.sampled_from(sorted(U.CLI_UNITS[kind])))
+    assert U.parse_quantity(f"{x!r}{space}{unit}", kind, unit) == pytest.approx(x * U.CLI_UNITS[kind][unit], rel=1e-15)
+    assert U.parse_quantity(repr(x), kind, unit) == pytest.approx(x * U.CLI_UNITS[kind][unit], rel=1e-15)

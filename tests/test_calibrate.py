@@ -200,3 +200,17 @@ def test_measured_deeper_than_td_and_too_few_points(tmp_path):
     with pytest.raises(InputError):
         calibrate(SLANT, one, separate_open_hole=False)
     assert main(["calibrate", str(SLANT), "--measured", str(tmp_path / "nope.csv")]) == 2
+
+
+def test_sliding_hookloads_calibrate_the_friction_closed_form(tmp_path):
+    # Sliding at the default 20 m/h on the straight slant (no WOB in the scenario): all friction
+    # axial, hookload = w L cos I - s_a mu w L sin I with s_a = ROP / sqrt(ROP^2 + v_reg^2).
+    a = 20.0 / 3600.0
+    s_a = a / math.hypot(a, 1e-3)
+    d = np.array([500.0, 1000.0, 1500.0, 2000.0])
+    hook = W_N_PER_M * d * (math.cos(INC_RAD) - s_a * 0.3 * math.sin(INC_RAD))
+    f = tmp_path / "slide.csv"
+    f.write_text("bit_depth_m,operation,hookload_N\n" + "".join(f"{x},sliding,{float(h)!r}\n" for x, h in zip(d, hook)))
+    cal = calibrate(SLANT, f, separate_open_hole=False)
+    assert cal.measured.operation == ("slide",) * 4
+    assert cal.value("mu") == pytest.approx(0.3, abs=1e-7)

@@ -39,6 +39,7 @@ OPERATION_ALIASES = {
     "trip_in": "trip_in", "slack_off": "trip_in", "slackoff": "trip_in", "rih": "trip_in",
     "rotate": "rotate", "rotating": "rotate", "rotate_off_bottom": "rotate", "rob": "rotate",
     "drill": "drill", "drilling": "drill",
+    "slide": "slide", "sliding": "slide",
 }
 
 # header name (lower case) -> (quantity, SI factor)
@@ -86,7 +87,7 @@ class MeasuredData:
             canon = OPERATION_ALIASES.get(str(op).strip().lower())
             if canon is None:
                 raise InputError(self._at(lines, i), "operation", op,
-                                 f"expected one of {', '.join(OPERATIONS)} (or pick_up, slack_off, rotating)")
+                                 f"expected one of {', '.join(OPERATIONS)} (or pick_up, slack_off, rotating, sliding)")
             ops.append(canon)
         for i in range(n):
             w = self._at(lines, i)
@@ -209,7 +210,7 @@ def read_measured_csv(path, *, accept_implausible=()) -> MeasuredData:
         op = f[k]
         if op.lower() not in OPERATION_ALIASES:
             raise InputError(w, f"column {k + 1} {name!r}", op,
-                             f"expected one of {', '.join(OPERATIONS)} (or pick_up, slack_off, rotating)")
+                             f"expected one of {', '.join(OPERATIONS)} (or pick_up, slack_off, rotating, sliding)")
         ops.append(OPERATION_ALIASES[op.lower()])
         for qty, out in (("hookload", hook), ("torque", torq)):
             if qty not in cols:

@@ -219,8 +219,7 @@ def _check_section(where: str, k: int, s: Section, mud_kg_per_m3: float, accepte
         if v is not None and v > 1.0:
             implausible(accepted, "string_units", where, f"{f}.{key}", v,
                         f"a {v:g} m pipe diameter; inches? write {key[:-2]}_in = {v:g}")
-    area = s.area_m2 if hasattr(s, "area_m2") else 3.141592653589793 / 4 * (s.od_m ** 2 - s.id_m ** 2)
-    steel = s.density_kg_per_m3 * U.G * area  # plain pipe body in air [N/m]
+    steel = s.density_kg_per_m3 * U.G * s.area_m2  # plain pipe body in air [N/m]
     for key, ref in (("weight_N_per_m", steel), ("buoyed_weight_N_per_m",
                                                   steel * max(1.0 - mud_kg_per_m3 / s.density_kg_per_m3, 0.05))):
         v = getattr(s, key)

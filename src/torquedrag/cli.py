@@ -12,7 +12,7 @@ import sys
 from .errors import TorqueDragError
 
 #: modules contributing subcommands (each defines register(subparsers))
-SUBCOMMAND_MODULES = ("torquedrag.cli_solve", "torquedrag.cli_cosim", "torquedrag.cli_sweep")
+SUBCOMMAND_MODULES = ("torquedrag.cli_solve", "torquedrag.cli_cosim", "torquedrag.cli_sweep", "torquedrag.cli_witsml")
 
 
 def _exit_without_finalisation(code: int) -> None:

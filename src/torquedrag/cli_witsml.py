@@ -17,7 +17,7 @@ def register(sub) -> None:
     p.add_argument("--well", help="well folder name, e.g. F-4 (needed when DATA_DIR holds several wells)")
     p.add_argument("--at", required=True, metavar="TIME", help="ISO 8601 time (UTC if no zone), e.g. 2016-10-04T15:00Z")
     p.add_argument("-o", "--output", required=True, metavar="FILE.toml", help="scenario file to write; the survey "
-                                                                              "CSV goes next to it")
+                                                                              "CSV (WELL.survey.csv) goes next to it")
     p.add_argument("--tubular", metavar="UID", help="tubular uid to use (needed when the well has no bhaRun)")
     p.add_argument("--operation", choices=["trip_out", "trip_in", "rotate", "drill"],
                    help="default: from the rig activity code at the time")
@@ -54,7 +54,7 @@ def run(args) -> int:
     cmd = "torquedrag witsml-scenario " + " ".join(shlex.quote(a) for a in _argv_tail())
     gen = wo.build_scenario(well, at_s, tubular_uid=args.tubular, operation=args.operation, mu_cased=args.mu_cased,
                             mu_open=args.mu_open, mud_density_kg_per_m3=args.mud_density, borrow=not args.no_borrow,
-                            survey_csv_name=out.stem + ".survey.csv", command=cmd)
+                            survey_csv_name=f"{well_dir.name}.survey.csv", command=cmd)
     toml_path, csv_path = gen.write(out)
     sc = load_scenario(toml_path)  # the file must load as any scenario does
     print(f"wrote {toml_path} and {csv_path} ({well.name} at {format_utc(at_s)}, {len(sc.string.sections)} "

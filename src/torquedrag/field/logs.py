@@ -183,7 +183,7 @@ def _ro(a: np.ndarray) -> np.ndarray:
     return a
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Log:
     """One merged log: index [POSIX s UTC or m MD] and channels in SI (NaN = null).
 
@@ -299,16 +299,21 @@ def parse_utc(text: str, where: str = "time", field_name: str = "time") -> tuple
 
 def format_utc(t: float) -> str:
     """POSIX seconds -> ``YYYY-MM-DDTHH:MM:SSZ`` (UTC)."""
-    if not math.isfinite(t):
-        return "nan"
-    return datetime.fromtimestamp(round(t, 3), tz=timezone.utc).strftime("%Y-%m-%dT%H:%M:%S") + (
-        "" if float(t).is_integer() else f"{t - math.floor(t):.3f}"[1:]) + "Z"
+    try:
+        d = datetime.fromtimestamp(math.floor(t), tz=timezone.utc)
+    except (ValueError, OverflowError, OSError):
+        return f"{t!r} s"
+    frac = round(t - math.floor(t), 3)
+    return d.strftime("%Y-%m-%dT%H:%M:%S") + (f"{frac:.3f}"[1:] if frac else "") + "Z"
+
+
+_ISO_Z = re.compile(r"\d{4}-\d{2}-\d{2}T\d{2}:\d{2}:\d{2}(?:\.\d{1,6})?Z")
 
 
 def _times(col: list[str], where_of, field_name: str) -> tuple[np.ndarray, int]:
     """Parse a column of ISO 8601 texts -> (POSIX s array, number of naive values)."""
     n = len(col)
-    if n and all(len(s) >= 20 and s[10] == "T" and s[-1] == "Z" for s in col):
+    if n and all(_ISO_Z.fullmatch(s) for s in col):
         try:  # fast path: "YYYY-MM-DDTHH:MM:SS(.fff)Z"
             arr = np.array([s[:-1] for s in col], dtype="datetime64[us]")
             return arr.astype(np.int64).astype(np.float64) * 1e-6, 0
@@ -732,16 +737,16 @@ def _csv_chunk(path: Path, mapping: Mapping[str, str] | None) -> _Chunk:
         if len(f) > len(header) and not any(f[len(header):]):
             f = f[:len(header)]
         data_rows.append((ln, f))
+    for ln, f in data_rows:
+        if len(f) != len(header):
+            raise InputError(f"{where}:{ln}", "row", delim.join(f)[:60],
+                             f"has {len(f)} field(s); expected {len(header)} like the header (line {hline})")
     # optional units row right under the header
     units_row = None
     if data_rows and all((not c) or _unit_key(c.strip("[](){}")) in _UNITS for c in data_rows[0][1]) \
             and any(data_rows[0][1]) and not any(gio._NUMBER.fullmatch(c) for c in data_rows[0][1]):
         units_row = [c.strip("[](){} ") for c in data_rows[0][1]]
         data_rows = data_rows[1:]
-    for ln, f in data_rows:
-        if len(f) != len(header):
-            raise InputError(f"{where}:{ln}", "row", delim.join(f)[:60],
-                             f"has {len(f)} field(s); expected {len(header)} like the header (line {hline})")
     lines = [ln for ln, _ in data_rows]
     columns = [list(c) for c in zip(*[f for _, f in data_rows])] if data_rows else [[] for _ in header]
 

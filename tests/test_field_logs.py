@@ -104,12 +104,15 @@ def test_chunked_witsml_log_merges_converts_and_cleans(tmp_path):
 
 def test_depth_log_in_feet_psi_and_generic_channels(tmp_path):
     f = write(tmp_path / "d.xml", witsml_log(
-        ["1000,1500,250,1.2", "1010,1600,260,1.3"], name="DepthLog", mnemonics=("DEPT", "SPPA", "MWIN", "FOO"),
-        units=("ft", "psi", "ppg", "furlong"), index_type="measured depth", index_curve="DEPT"))
+        ["1000,1500,250,1.2,30,100", "1010,1600,260,1.3,40,200"], name="DepthLog",
+        mnemonics=("DEPT", "SPPA", "MWIN", "FOO", "ROP", "CASING_P"),
+        units=("ft", "psi", "ppg", "furlong", "ft/h", "bar"), index_type="measured depth", index_curve="DEPT"))
     lg = read_logs([f])["DepthLog"]
     assert lg.index == "depth" and lg.index_values == pytest.approx([304.8, 1010 * 0.3048])
     assert lg.channel("standpipe_pressure_Pa") == pytest.approx([1500 * PSI, 1600 * PSI])
     assert lg.channel("mwin_kg_per_m3") == pytest.approx([250 * 119.826427, 260 * 119.826427])
+    assert lg.channel("rop_m_per_s") == pytest.approx([30 * 0.3048 / 3600, 40 * 0.3048 / 3600])
+    assert lg.channel("casing_p_Pa") == pytest.approx([1e7, 2e7])
     assert lg.units["foo_furlong"] == "furlong"  # unknown unit: kept as written, and said so
     assert any("unknown unit 'furlong'" in n for n in lg.notes)
 

@@ -495,11 +495,18 @@ def _log_at(log: Log | None, name: str, at_s: float, half_window_s: float, mask_
 
 
 def _sibling_component(well: WellData, comp: TubularComponent, attr: str):
-    """A value (``attr``) from an identical component (type, OD, ID) of another well in the same data folder."""
+    """A value (``attr``) from an identical component (type, OD, ID) of another well of the same rig in the data folder."""
     parent = Path(well.directory).parent
     for d in sorted(parent.iterdir()):
         if not d.is_dir() or d == Path(well.directory) or not (d / "tubular").is_dir():
             continue
+        rigs = _xml_files(d / "rig")
+        try:
+            other_rig = read_rig(rigs[0]).name if rigs else ""
+        except InputError:
+            other_rig = ""
+        if not (well.rig and well.rig.name and other_rig == well.rig.name):
+            continue  # only pipe of the same rig
         for q in _xml_files(d / "tubular"):
             try:
                 tubs = read_tubular(q)

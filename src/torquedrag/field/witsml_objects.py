@@ -598,9 +598,29 @@ def build_scenario(well: WellData, at_s: float, *, tubular_uid: str | None = Non
                                                                    "the bit depth)" if top else ""))
         sections.append((sec, cm))
         notes.append(f"section {k + 1} ({name}): " + "; ".join(cm))
+    # --- operation, speed and bit depth from the log at the time
+    code = _log_at(gwd, "rig_activity_code", at_s, 60.0)
+    op = operation
+    if op is None:
+        digit = None if code is None else int(round(code)) % 10
+        op = {6: "trip_in", 7: "trip_out", 1: "drill", 2: "trip_out"}.get(digit, "trip_out")
+        notes.append(f"operation {op}: " + (f"rig activity code {int(round(code))} at the time" if code is not None
+                                            else "no rig activity code at the time, default")
+                     + ("" if digit in (6, 7, 1, 2) else " (not tripping at this time; trip_out by default)"))
+    else:
+        notes.append(f"operation {op} given by the user")
+    bit_log = _log_at(gwd, "bit_depth_m", at_s, 30.0)
+    if bit_log is not None and 0.0 < bit_log <= min(td, tub.length_m + 45.0):
+        bit = min(bit_log, td)
+        notes.append(f"bit depth {bit:.1f} m from BITDEP at the time (the string is {tub.length_m:g} m long)")
+    else:
+        bit = min(tub.length_m, td)
+        why = "no BITDEP at the time" if bit_log is None else f"BITDEP reads {bit_log:.1f} m (not tracked / " \
+                                                              "inconsistent with the string length)"
+        notes.append(f"bit depth {bit:.1f} m = the string length ({why})")
     # --- hole
     geo = well.geometry
-    bottom = min(tub.length_m, td)
+    bottom = bit
     shoe = None
     if geo is None:
         raise InputError(well.directory, "wbGeometry", "(missing)", "no wbGeometry: the hole diameter is unknown")
@@ -613,7 +633,7 @@ def build_scenario(well: WellData, at_s: float, *, tubular_uid: str | None = Non
         along = list(geo.sections)
     narrow = min(along, key=lambda s: s.id_m)
     diameter = narrow.id_m
-    notes.append(f"hole diameter {diameter:.4f} m = smallest ID along the string (0-{bottom:.0f} m): {narrow.type} "
+    notes.append(f"hole diameter {diameter:.4f} m = smallest ID along the string at the bit depth (0-{bottom:.0f} m): {narrow.type} "
                  f"{narrow.md_top_m:g}-{narrow.md_bottom_m:g} m (one diameter for the whole hole: the model's clearance)")
     notes.append("wbGeometry TVDs are ignored (they repeat the MDs); TVD comes from the trajectory")
     mc = DEFAULT_MU_CASED if mu_cased is None else float(mu_cased)
@@ -653,26 +673,6 @@ def build_scenario(well: WellData, at_s: float, *, tubular_uid: str | None = Non
             limits["max_torque_Nm"] = rig.max_torque_Nm
         if not limits:
             notes.append(f"rig {rig.name} ({rig.type}): no hookload/torque ratings in the data (-9999); no rig limits")
-    # --- operation, speed and bit depth from the log at the time
-    code = _log_at(gwd, "rig_activity_code", at_s, 60.0)
-    op = operation
-    if op is None:
-        digit = None if code is None else int(round(code)) % 10
-        op = {6: "trip_in", 7: "trip_out", 1: "drill", 2: "trip_out"}.get(digit, "trip_out")
-        notes.append(f"operation {op}: " + (f"rig activity code {int(round(code))} at the time" if code is not None
-                                            else "no rig activity code at the time, default")
-                     + ("" if digit in (6, 7, 1, 2) else " (not tripping at this time; trip_out by default)"))
-    else:
-        notes.append(f"operation {op} given by the user")
-    bit_log = _log_at(gwd, "bit_depth_m", at_s, 30.0)
-    if bit_log is not None and 0.0 < bit_log <= min(td, tub.length_m + 45.0):
-        bit = min(bit_log, td)
-        notes.append(f"bit depth {bit:.1f} m from BITDEP at the time (the string is {tub.length_m:g} m long)")
-    else:
-        bit = min(tub.length_m, td)
-        why = "no BITDEP at the time" if bit_log is None else f"BITDEP reads {bit_log:.1f} m (not tracked / " \
-                                                              "inconsistent with the string length)"
-        notes.append(f"bit depth {bit:.1f} m = the string length ({why})")
     speed = None
     if gwd is not None and gwd.has("bit_depth_m") and op in ("trip_in", "trip_out"):
         t = gwd.index_values

@@ -243,3 +243,38 @@ def test_real_f7_has_no_bha_run():
     well = wo.read_well(VOLVE / "F-7", with_logs=False)
     with pytest.raises(InputError, match="--tubular"):
         wo.build_scenario(well, at("2016-07-28T23:00Z"))
+
+
+# --------------------------------------------------------------------------- hypothesis on the object parsers
+
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+_GOOD_OBJECTS = {
+    "tubular": tubular("T1", [comp("c2", 2, "drill pipe", 0.127, 0.1086, 500,
+                                   '<wtPerLen uom="lbm/ft">19.5</wtPerLen><numJointStand>3</numJointStand>'),
+                              comp("c1", 1, "tubing", 0.1778, 0.15748, 800)]),
+    "bhaRun": bha("R1", "T2", "2016-01-01T00:00:00Z"),
+    "wbGeometry": f'<wbGeometrys {NS}><wbGeometry uid="g">' + section("b", "casing", 20, 1200, 0.2168, 0.2445)
+                  + "</wbGeometry></wbGeometrys>",
+    "rig": f'<rigs {NS}><rig uid="r"><name>R</name><wtBlock uom="N">-9999</wtBlock></rig></rigs>',
+}
+_READERS = {"tubular": wo.read_tubular, "bhaRun": wo.read_bha_run, "wbGeometry": wo.read_wb_geometry,
+            "rig": wo.read_rig}
+
+
+@settings(max_examples=250, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(kind=st.sampled_from(sorted(_GOOD_OBJECTS)), cut=st.integers(0, 600), length=st.integers(0, 25),
+       junk=st.text(alphabet="<>/=\"' 0123456789.eE-+:TZ²abuom\x00", max_size=10), raw=st.booleans(),
+       data=st.binary(max_size=200))
+def test_object_parsers_only_input_error(tmp_path, kind, cut, length, junk, raw, data):
+    good = _GOOD_OBJECTS[kind]
+    f = tmp_path / "o.xml"
+    if raw:
+        f.write_bytes(data)
+    else:
+        f.write_bytes((good[:cut] + junk + good[cut + length:]).encode("utf-8", "surrogatepass"))
+    try:
+        _READERS[kind](f)
+    except InputError as e:
+        assert "\n" not in str(e)

@@ -11,7 +11,7 @@ file.  Data problems are one-line :class:`InputError`\\ s.  See docs/field.md.
 from __future__ import annotations
 
 import math
-import os
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from xml.parsers import expat
@@ -262,7 +262,7 @@ def read_tubular(path) -> list[Tubular]:
                 uid=cuid, type=c.child_text("typeTubularComp") or "unknown", sequence=seq, od_m=od, id_m=idm,
                 length_m=ln, mass_per_length_kg_per_m=wpl if wpl and wpl > 0 else None,
                 tool_joint_od_m=tj if tj and tj > od else None, yield_strength_Pa=ys if ys and ys > 0 else None,
-                joint_length_m=lj, joints_per_stand=int(nj) if nj and nj.isdigit() else None))
+                joint_length_m=lj, joints_per_stand=_int_or_none(nj)))
         if not comps:
             raise InputError(f"{p}:{t.line}", f"tubular uid={uid!r}", 0, "no <tubularComponent>; expected at least one")
         seqs = [c.sequence for c in comps]
@@ -272,6 +272,10 @@ def read_tubular(path) -> list[Tubular]:
         out.append(Tubular(uid, t.child_text("name") or uid, t.child_text("nameWell") or "",
                            tuple(sorted(comps, key=lambda c: c.sequence)), str(p)))
     return out
+
+
+def _int_or_none(text: str | None) -> int | None:
+    return int(text) if text and re.fullmatch(r"[0-9]{1,9}", text) else None
 
 
 def _time(path: Path, el: _El, tag: str) -> float | None:
@@ -298,7 +302,7 @@ def read_bha_run(path) -> list[BhaRun]:
         stop = _time(p, b, "dTimStop")
         n = b.child_text("numStringRun")
         out.append(BhaRun(uid, b.child_text("name") or uid, tub.attrs["uidRef"].strip(), start, stop,
-                          int(n) if n and n.isdigit() else None, str(p)))
+                          _int_or_none(n), str(p)))
     return out
 
 

@@ -1,0 +1,501 @@
+"""Replay a rig's time log through the model: detect states, fit friction and the sensor, predict every steady sample.
+
+Each steady sample of a modelled state (trip out/in, ream, rotate, drill) becomes one quasi-static
+solve at its bit depth with its measured string velocity and rpm (``torquedrag.prepare`` once per
+scenario, ``solve(prep, bit_depth_m=..., profiles=False)`` per sample).  The string's surface force
+goes through the measurement model (:mod:`.hookload_model`: tare, deadline sheave factor) to give the
+indicated hookload; the torque gets the gauge offset.  The friction factor(s) and the sensor
+parameters are fitted by least squares on the steady samples before ``fit_until`` and the samples
+after it are *predicted* with those values (held out: nothing after ``fit_until`` is used).
+
+Several scenarios can follow each other on one log (the string changes: F-4 pulls 7" tubing, then
+runs the remaining tubing back on drill pipe): each applies from its start time; friction and the
+sensor are shared (same hole, same rig).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from ..api import Prepared, prepare, solve
+from ..errors import InputError, SolverError
+from ..scenario import Scenario
+from ..string.hole import FrictionProfile
+from .hookload_model import (HOISTING, LOWERING, STATIC, FitResult, HookloadSensor, Parameter,
+                             estimate_torque_offset, fit_least_squares)
+from .states import (CODE, GROUP, OPERATION, STATES, RigSignals, StateThresholds, StateTrack,
+                     detect_states, estimate_tare_from_slips, initial_tare)
+
+__all__ = ["ScenarioSpan", "ReplayOptions", "ReplayResult", "signals_from_logs", "replay", "error_stats",
+           "REPORT_GROUPS", "FRICTION_MODES"]
+
+REPORT_GROUPS = ("trip_out", "trip_in", "ream", "rotate", "drill")
+FRICTION_MODES = ("one", "cased_open", "by_operation")
+#: block direction seen by the deadline sensor, per state group
+DIRECTION = {"trip_out": HOISTING, "trip_in": LOWERING, "ream": None, "rotate": STATIC, "drill": LOWERING}
+#: friction key per group for friction = 'by_operation'
+_OP_KEY = {"trip_out": "mu_trip_out", "trip_in": "mu_trip_in", "ream": None, "rotate": "mu_rotate", "drill": "mu_rotate"}
+
+
+@dataclass(frozen=True, eq=False)
+class ScenarioSpan:
+    """A scenario and the time [POSIX s] from which it describes the string in the hole."""
+
+    scenario: Scenario
+    start_s: float = -math.inf
+    label: str = ""
+
+
+@dataclass(frozen=True)
+class ReplayOptions:
+    """What to fit and how (SI).  None = fit it (tare, torque offset) or the default."""
+
+    fit_until_s: float | None = None
+    friction: str = "one"
+    tare_N: float | None = None            # fixed tare; None: fitted (start: the in-slips median)
+    tare_from_slips: bool = False          # fix the tare at the in-slips median instead of fitting it
+    sheave_efficiency: float = 1.0
+    lines: int = 10
+    fit_sheave: bool = False
+    torque_offset_Nm: float | None = None  # fixed; None: the non-rotating on-hook median
+    use_torque: bool = True
+    model: str | None = None
+    thresholds: StateThresholds = StateThresholds()
+    start_s: float | None = None
+    end_s: float | None = None
+
+    def __post_init__(self):
+        if self.friction not in FRICTION_MODES:
+            raise InputError("replay", "friction", self.friction, f"expected one of {', '.join(FRICTION_MODES)}")
+        HookloadSensor(sheave_efficiency=self.sheave_efficiency, lines=self.lines)
+
+
+# --------------------------------------------------------------------------- logs -> signals
+
+def _time_logs(logs) -> list:
+    out = [lg for lg in (logs.values() if isinstance(logs, Mapping) else logs) if getattr(lg, "index", "time") == "time"]
+    if not out:
+        raise InputError("logs", "index", "depth", "expected at least one time-indexed log (WITSML date time index)")
+    return out
+
+
+def _median_dt(lg) -> float:
+    t = np.asarray(lg.index_values, dtype=float)
+    return float(np.median(np.diff(t))) if len(t) > 1 else math.inf
+
+
+def signals_from_logs(logs, *, start_s: float | None = None, end_s: float | None = None) -> RigSignals:
+    """Build :class:`RigSignals` from logs (``read_logs`` output): the main log is the time log with the
+    most hookload readings; the string velocity comes from the finest log with a bit depth; the service
+    company's expected hookload (``trip_expected_hookload_N``) from any log that has it."""
+    tl = _time_logs(logs)
+    with_hl = [lg for lg in tl if lg.has("hookload_N") and np.isfinite(lg.channel("hookload_N")).any()]
+    if not with_hl:
+        names = ", ".join(sorted(getattr(lg, "name", "?") for lg in tl))
+        raise InputError("logs", "hookload_N", "missing", f"no time log has a hookload channel (logs: {names}); "
+                         "expected e.g. a WITSML GwdTime log with HKLD")
+    main = max(with_hl, key=lambda lg: int(np.isfinite(lg.channel("hookload_N")).sum()))
+    if not main.has("bit_depth_m"):
+        raise InputError(main.name, "bit_depth_m", "missing", "the hookload log needs a bit depth channel (BITDEP)")
+    t = np.asarray(main.index_values, dtype=float)
+    keep = np.ones(len(t), bool)
+    if start_s is not None:
+        keep &= t >= start_s
+    if end_s is not None:
+        keep &= t <= end_s
+    if keep.sum() < 3:
+        raise InputError(main.name, "time window", f"{keep.sum()} samples",
+                         "fewer than 3 samples in the chosen time window; check --from/--to and the log's span")
+
+    def ch(name):
+        return np.asarray(main.channel(name), dtype=float)[keep] if main.has(name) else None
+
+    with_bd = [lg for lg in tl if lg.has("bit_depth_m") and np.isfinite(lg.channel("bit_depth_m")).sum() > 1]
+    fine = min(with_bd, key=_median_dt)
+    vs = (np.asarray(fine.index_values, dtype=float), np.asarray(fine.channel("bit_depth_m"), dtype=float))
+    rpm = ch("surface_rpm")
+    n = int(keep.sum())
+    extra = {"main_log": main.name, "velocity_log": fine.name}
+    exp = np.full(n, np.nan)
+    for lg in tl:
+        if lg.has("trip_expected_hookload_N"):
+            te = np.asarray(lg.index_values, dtype=float)
+            ve = np.asarray(lg.channel("trip_expected_hookload_N"), dtype=float)
+            ok = np.isfinite(ve) & (ve > 0)
+            te, ve = te[ok], ve[ok]
+            if te.size:
+                # a per-stand summary is written at the end of its stand: the next row at or after t
+                k = np.searchsorted(te, t[keep], side="left")
+                inside = k < len(te)
+                kk = np.minimum(k, len(te) - 1)
+                near = inside & (te[kk] - t[keep] <= 1800.0)
+                exp = np.where(near & np.isnan(exp), ve[kk], exp)
+                extra["trip_expected_log"] = lg.name
+    extra["trip_expected_hookload_N"] = exp
+    return RigSignals(time_s=t[keep], hookload_N=ch("hookload_N"), bit_depth_m=ch("bit_depth_m"),
+                      rpm=rpm if rpm is not None else np.zeros(n), surface_torque_Nm=ch("surface_torque_Nm"),
+                      weight_on_bit_N=ch("weight_on_bit_N"), flow_m3_per_s=ch("flow_in_m3_per_s"),
+                      hole_depth_m=ch("hole_depth_m"), velocity_source=vs,
+                      rig_activity_code=ch("rig_activity_code"), extra=extra)
+
+
+# --------------------------------------------------------------------------- model
+
+class SampleModel:
+    """Modelled surface force [N] and torque [N.m] of a set of samples for friction parameter values.
+
+    One ``Prepared`` per scenario (geometry sampled once); a trial friction only replaces the hole's
+    friction profile.  Results are cached per friction vector (the sensor parameters need no solve).
+    """
+
+    def __init__(self, spans: Sequence[ScenarioSpan], span_index: np.ndarray, groups: Sequence[str],
+                 bit_depth_m: np.ndarray, speed_m_per_s: np.ndarray, rpm: np.ndarray, wob_N: np.ndarray,
+                 friction: str, model: str | None, thresholds: StateThresholds):
+        self.spans = spans
+        self.preps = [prepare(s.scenario) for s in spans]
+        self.k = np.asarray(span_index, dtype=int)
+        self.groups = tuple(groups)
+        self.d = np.asarray(bit_depth_m, dtype=float)
+        self.v = np.abs(np.asarray(speed_m_per_s, dtype=float))
+        self.rpm = np.abs(np.nan_to_num(np.asarray(rpm, dtype=float)))
+        self.wob = np.nan_to_num(np.asarray(wob_N, dtype=float))
+        self.mode = friction
+        self.model = model
+        self.th = thresholds
+        self.cache: dict = {}
+        self.solves = 0
+        for i, (k, d) in enumerate(zip(self.k, self.d)):
+            td = self.preps[k].grid.total_md_m
+            if not (0 < d <= td + 1e-6 * td):
+                raise InputError(spans[k].label or spans[k].scenario.name, "bit_depth_m", float(d),
+                                 f"a steady sample's bit depth is outside the scenario's well (0, {td:.1f}] m; "
+                                 "check the scenario's trajectory or the log's time window")
+
+    def friction_names(self) -> tuple[str, ...]:
+        if self.mode == "one":
+            return ("mu",)
+        if self.mode == "cased_open":
+            return ("mu_cased", "mu_open")
+        names = []
+        for g in self.groups:
+            key = _OP_KEY[g] if g != "ream" else None
+            for kk in ((key,) if key else ("mu_trip_out", "mu_trip_in")):
+                if kk not in names:
+                    names.append(kk)
+        return tuple(n for n in ("mu_trip_out", "mu_trip_in", "mu_rotate") if n in names)
+
+    def _prep(self, k: int, values: Mapping[str, float], group: str) -> tuple[Prepared, float | None]:
+        sc = self.spans[k].scenario
+        if self.mode == "one":
+            return self.preps[k], values["mu"]
+        if self.mode == "cased_open":
+            shoe = sc.hole.shoe_md_m
+            if shoe is None:
+                raise InputError(sc.name, "hole.shoe_md_m", None, "friction 'cased_open' needs the casing shoe in the scenario")
+            prof = FrictionProfile((0.0, float(shoe)), (values["mu_cased"], values["mu_open"]))
+            return Prepared(replace(sc, hole=replace(sc.hole, friction=prof)), self.preps[k].grid), None
+        return self.preps[k], None
+
+    def __call__(self, values: Mapping[str, float]):
+        names = self.friction_names()
+        key = tuple(round(float(values[n]), 14) for n in names)
+        hit = self.cache.get(key)
+        if hit is not None:
+            return hit
+        n = len(self.d)
+        F = np.empty(n)
+        Q = np.empty(n)
+        preps = {}
+        for i in range(n):
+            g = self.groups[i]
+            k = int(self.k[i])
+            if (k, g) not in preps:
+                preps[(k, g)] = self._prep(k, values, g)
+            prep, mu = preps[(k, g)]
+            if self.mode == "by_operation":
+                if g == "ream":
+                    mu = values["mu_trip_out"] if self.v[i] >= 0 and self._dir[i] > 0 else values["mu_trip_in"]
+                else:
+                    mu = values[_OP_KEY[g]]
+            F[i], Q[i] = self._solve(prep, i, mu)
+        self.cache[key] = (F, Q)
+        return F, Q
+
+    _dir = None  # set by replay: +1/-1 axial direction per sample (for ream)
+
+    def _solve(self, prep: Prepared, i: int, mu):
+        g = self.groups[i]
+        op = {"trip_out": "trip_out", "trip_in": "trip_in", "rotate": "rotate", "drill": "drill"}.get(g)
+        rpm = float(self.rpm[i]) if self.rpm[i] > self.th.rpm_min else 0.0
+        kw = {}
+        if g == "ream":
+            op = "trip_out" if self._dir[i] > 0 else "trip_in"
+            kw = dict(axial_velocity_m_per_s=float(self.v[i]), rpm=rpm)
+        elif g in ("trip_out", "trip_in"):
+            kw = dict(axial_velocity_m_per_s=max(float(self.v[i]), 1e-3), rpm=rpm)
+        elif g == "rotate":
+            kw = dict(rpm=max(rpm, self.th.rpm_min))
+        elif g == "drill":
+            kw = dict(axial_velocity_m_per_s=float(self.v[i]), rpm=max(rpm, 1e-3),
+                      weight_on_bit_N=float(self.wob[i]))
+        self.solves += 1
+        r = solve(prep, operation=op, friction=mu, model=self.model, bit_depth_m=float(self.d[i]),
+                  profiles=False, **kw)
+        return r.surface_axial_force_N, r.surface_torque_Nm
+
+
+def free_hanging_weight(spans: Sequence[ScenarioSpan], span_index: np.ndarray, bit_depth_m: np.ndarray,
+                        model: str | None = None, points: int = 60) -> np.ndarray:
+    """Frictionless buoyed string weight [N] below the hook at each bit depth (w x TVD, interpolated)."""
+    out = np.full(len(bit_depth_m), np.nan)
+    for k, sp in enumerate(spans):
+        m = (span_index == k) & np.isfinite(bit_depth_m) & (bit_depth_m > 0)
+        if not m.any():
+            continue
+        prep = prepare(sp.scenario)
+        td = prep.grid.total_md_m
+        grid = np.linspace(min(1.0, td), td, points)
+        w = np.array([solve(prep, operation="trip_out", friction=0.0, model=model, bit_depth_m=float(d),
+                            profiles=False).surface_axial_force_N for d in grid])
+        d = np.clip(bit_depth_m[m], 0, td)
+        out[m] = np.interp(d, np.concatenate([[0.0], grid]), np.concatenate([[0.0], w]))
+    return out
+
+
+def span_index_of(spans: Sequence[ScenarioSpan], t: np.ndarray) -> np.ndarray:
+    """Index of the scenario in force at each time (-1 before the first one starts)."""
+    starts = np.array([s.start_s for s in spans], dtype=float)
+    if (np.diff(starts) <= 0).any():
+        raise InputError("replay", "scenario start times", [s.label for s in spans],
+                         "expected scenarios in increasing order of their start times")
+    return np.searchsorted(starts, t, side="right") - 1
+
+
+# --------------------------------------------------------------------------- errors
+
+def format_utc(t_s: float) -> str:
+    """POSIX seconds -> ISO 8601 UTC text (``2016-10-05T00:55:00Z``)."""
+    from datetime import datetime, timezone
+
+    return datetime.fromtimestamp(float(t_s), tz=timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+
+
+def error_stats(measured: np.ndarray, modelled: np.ndarray) -> dict:
+    """n, rms_N, rms_pct (RMS of the residual relative to the reading), bias_N (mean of measured - modelled), max_abs_N."""
+    m = np.isfinite(measured) & np.isfinite(modelled)
+    r = (measured - modelled)[m]
+    if r.size == 0:
+        return {"n": 0, "rms_N": None, "rms_pct": None, "bias_N": None, "max_abs_N": None}
+    rel = r / measured[m]
+    return {"n": int(r.size), "rms_N": float(np.sqrt(np.mean(r * r))), "rms_pct": float(100 * np.sqrt(np.mean(rel * rel))),
+            "bias_N": float(np.mean(r)), "max_abs_N": float(np.max(np.abs(r)))}
+
+
+def _stats_table(groups, mask_fit, mask_pred, measured, modelled) -> dict:
+    out = {"fit": {}, "predict": {}}
+    g = np.asarray(groups, dtype=object)
+    for key, m in (("fit", mask_fit), ("predict", mask_pred)):
+        for grp in REPORT_GROUPS:
+            mm = m & (g == grp)
+            if mm.any():
+                s = error_stats(measured[mm], modelled[mm])
+                if s["n"]:
+                    out[key][grp] = s
+    return out
+
+
+# --------------------------------------------------------------------------- replay
+
+@dataclass(frozen=True, eq=False)
+class ReplayResult:
+    """Everything a report or a chart needs (SI; times POSIX s)."""
+
+    signals: RigSignals
+    track: StateTrack
+    spans: tuple[ScenarioSpan, ...]
+    options: ReplayOptions
+    sensor: HookloadSensor
+    friction: dict
+    fit: FitResult | None
+    tare_in_slips_N: float | None
+    sample_index: np.ndarray        # indices into signals of the modelled steady samples
+    groups: tuple[str, ...]
+    span_index: np.ndarray          # per modelled sample
+    fit_mask: np.ndarray
+    predict_mask: np.ndarray
+    surface_force_N: np.ndarray     # modelled, per modelled sample
+    modelled_hookload_N: np.ndarray
+    modelled_torque_Nm: np.ndarray
+    measured_hookload_N: np.ndarray
+    measured_torque_Nm: np.ndarray
+    trip_expected_N: np.ndarray
+    errors: dict
+    errors_torque: dict
+    errors_trip_expected: dict
+    notes: tuple[str, ...] = ()
+    solves: int = 0
+
+    @property
+    def time_s(self) -> np.ndarray:
+        return self.signals.time_s[self.sample_index]
+
+    @property
+    def bit_depth_m(self) -> np.ndarray:
+        return self.signals.bit_depth_m[self.sample_index]
+
+    def summary(self) -> dict:
+        def f(x):
+            return None if x is None or not np.isfinite(x) else float(x)
+        fitted = {}
+        se = {}
+        if self.fit is not None:
+            for n, v, s in zip(self.fit.names, self.fit.values, self.fit.standard_errors):
+                fitted[n] = float(v)
+                se[n] = f(s)
+        fixed = {k: v for k, v in {**self.friction, **{"tare_N": self.sensor.tare_N,
+                 "sheave_efficiency": self.sensor.sheave_efficiency, "lines": self.sensor.lines,
+                 "torque_offset_Nm": self.sensor.torque_offset_Nm}}.items() if k not in fitted}
+        counts = self.track.counts()
+        steady = self.track.counts(steady_only=True)
+        return {
+            "scenarios": [{"name": s.scenario.name, "from": (format_utc(s.start_s) if math.isfinite(s.start_s) else None)}
+                          for s in self.spans],
+            "fit_until": format_utc(self.options.fit_until_s) if self.options.fit_until_s is not None else None,
+            "fitted": fitted, "standard_errors": se, "fixed": fixed,
+            "fit": self.fit.summary() if self.fit is not None else None,
+            "sensor": self.sensor.summary(), "tare_in_slips_N": f(self.tare_in_slips_N),
+            "states": counts, "steady_states": steady,
+            "samples": {"modelled": int(len(self.sample_index)), "fit": int(self.fit_mask.sum()),
+                        "predict": int(self.predict_mask.sum())},
+            "errors": self.errors, "errors_torque": self.errors_torque,
+            "errors_trip_expected": self.errors_trip_expected,
+            "notes": list(self.notes), "solves": self.solves,
+        }
+
+
+def _modelled_samples(sig: RigSignals, track: StateTrack, spans, opts: ReplayOptions):
+    k_all = span_index_of(spans, sig.time_s)
+    idx, groups = [], []
+    for i in np.flatnonzero(track.steady & (k_all >= 0)):
+        g = GROUP.get(STATES[track.code[i]])
+        if g is None:
+            continue
+        idx.append(i)
+        groups.append(g)
+    return np.array(idx, dtype=int), tuple(groups), k_all
+
+
+def replay(logs_or_signals, spans: Sequence[ScenarioSpan] | Scenario, options: ReplayOptions = ReplayOptions()) -> ReplayResult:
+    """Detect states, fit, predict (see the module docstring).  ``logs_or_signals``: ``read_logs`` output or RigSignals."""
+    opts = options
+    if isinstance(spans, Scenario):
+        spans = (ScenarioSpan(spans),)
+    spans = tuple(spans)
+    if not spans:
+        raise InputError("replay", "scenario", None, "expected at least one scenario")
+    sig = logs_or_signals if isinstance(logs_or_signals, RigSignals) else signals_from_logs(
+        logs_or_signals, start_s=opts.start_s, end_s=opts.end_s)
+    notes: list[str] = []
+    k_all = span_index_of(spans, sig.time_s)
+    weight = free_hanging_weight(spans, np.maximum(k_all, 0), sig.bit_depth_m, opts.model)
+    weight[k_all < 0] = np.nan
+    # two passes: a first tare from the lowest readings, then the in-slips median
+    tr0 = detect_states(sig, None, string_weight_N=weight, thresholds=opts.thresholds)
+    tare_slips = estimate_tare_from_slips(sig.hookload_N, tr0.mask("in_slips", steady=False))
+    track = detect_states(sig, tare_slips if tare_slips is not None else tr0.tare_N, string_weight_N=weight,
+                          thresholds=opts.thresholds)
+    tare_slips = estimate_tare_from_slips(sig.hookload_N, track.mask("in_slips", steady=False))
+    idx, groups, _ = _modelled_samples(sig, track, spans, opts)
+    if idx.size == 0:
+        raise InputError("replay", "steady samples", 0, "no steady tripping, rotating or drilling sample in the log "
+                         "window covered by the scenario(s); check the time window and the thresholds")
+    t = sig.time_s[idx]
+    fit_mask = np.ones(len(idx), bool) if opts.fit_until_s is None else t <= opts.fit_until_s
+    predict_mask = np.ones(len(idx), bool) if opts.fit_until_s is None else ~fit_mask
+    v = track.velocity_m_per_s[idx]
+    direction = np.array([DIRECTION[g] if DIRECTION[g] is not None else (HOISTING if vi > 0 else LOWERING)
+                          for g, vi in zip(groups, v)])
+    model = SampleModel(spans, k_all[idx], groups, sig.bit_depth_m[idx], v, sig.rpm[idx],
+                        sig.weight_on_bit_N[idx] if sig.weight_on_bit_N is not None else np.zeros(len(idx)),
+                        opts.friction, opts.model, opts.thresholds)
+    model._dir = np.sign(v)
+    hm = sig.hookload_N[idx]
+    qm = sig.surface_torque_Nm[idx] if sig.surface_torque_Nm is not None else np.full(len(idx), np.nan)
+    rot_group = np.isin(np.array(groups, dtype=object), ["rotate", "drill", "ream"])
+    use_q = opts.use_torque & rot_group & np.isfinite(qm) & (np.abs(sig.rpm[idx]) > opts.thresholds.rpm_min)
+    # torque offset: fixed, else the gauge's zero on the hook without rotation (fit window only)
+    q_off = opts.torque_offset_Nm
+    if q_off is None and sig.surface_torque_Nm is not None:
+        on_hook = ~track.mask("in_slips", "unknown", steady=False)
+        in_fit = np.ones(len(sig), bool) if opts.fit_until_s is None else sig.time_s <= opts.fit_until_s
+        rotating = np.abs(np.nan_to_num(sig.rpm)) > opts.thresholds.rpm_min
+        q_off = estimate_torque_offset(np.where(np.abs(sig.surface_torque_Nm) < 3e4, sig.surface_torque_Nm, np.nan),
+                                       rotating, on_hook & in_fit)
+    q_off = float(q_off or 0.0)
+    # parameters
+    fnames = model.friction_names()
+    fit_groups = {g for g, m in zip(groups, fit_mask) if m}
+    if opts.friction == "by_operation":
+        need = {"mu_trip_out": {"trip_out", "ream"}, "mu_trip_in": {"trip_in", "ream"}, "mu_rotate": {"rotate", "drill"}}
+        for n in fnames:
+            if not (need[n] & fit_groups):
+                raise InputError("replay", "friction", "by_operation",
+                                 f"{n} has no steady sample in the fit window to be fitted from; use --friction one "
+                                 "or move --fit-until")
+    mu0 = float(np.mean(spans[0].scenario.hole.friction.mu))
+    mu0 = min(max(mu0, 0.05), 0.6)
+    params = [Parameter(n, mu0, 0.0, 1.0, 0.05) for n in fnames]
+    fixed_tare = opts.tare_N if opts.tare_N is not None else (tare_slips if opts.tare_from_slips else None)
+    if opts.tare_from_slips and tare_slips is None:
+        raise InputError("replay", "tare", "slips", "no in-slips sample to read the tare from; fit it or give --tare")
+    if fixed_tare is None:
+        t0 = tare_slips if tare_slips is not None else initial_tare(sig)
+        params.append(Parameter("tare_N", max(t0, 0.0), 0.0, max(5 * t0, 5e6), max(0.05 * t0, 1e4)))
+    if opts.fit_sheave:
+        params.append(Parameter("sheave_efficiency", 0.99, 0.85, 1.0, 0.005))
+
+    def sensor_for(values) -> HookloadSensor:
+        return HookloadSensor(tare_N=float(values.get("tare_N", fixed_tare if fixed_tare is not None else 0.0)),
+                              sheave_efficiency=float(values.get("sheave_efficiency", opts.sheave_efficiency)),
+                              lines=opts.lines, torque_offset_Nm=q_off)
+
+    fm_h = fit_mask & np.isfinite(hm)
+    fm_q = fit_mask & use_q
+
+    def residuals(values):
+        F, Q = model(values)
+        s = sensor_for(values)
+        rh = (s.hookload(F, direction) - hm)[fm_h]
+        rq = (s.torque(Q) - qm)[fm_q]
+        return rh, rq
+
+    if not fm_h.any() and not fm_q.any():
+        raise InputError("replay", "fit window", 0, "no steady sample before --fit-until to fit from; move --fit-until later")
+    try:
+        fit = fit_least_squares(residuals, params)
+    except SolverError as e:
+        raise SolverError(f"replay fit: {e}") from None
+    values = {**{p.name: p.start for p in params}, **fit.as_dict()}
+    sensor = sensor_for(values)
+    F, Q = model(values)
+    hl = sensor.hookload(F, direction)
+    tq = np.where(rot_group, sensor.torque(Q), np.nan)
+    friction = {n: float(values[n]) for n in fnames}
+    errors = _stats_table(groups, fit_mask, predict_mask, hm, hl)
+    errors_q = _stats_table(groups, fit_mask & use_q, predict_mask & use_q, qm, tq)
+    exp = sig.extra.get("trip_expected_hookload_N")
+    exp = exp[idx] if exp is not None else np.full(len(idx), np.nan)
+    errors_exp = _stats_table(groups, fit_mask & np.isfinite(exp), predict_mask & np.isfinite(exp), hm, exp)
+    if tare_slips is not None and "tare_N" in fit.names:
+        notes.append(f"tare: fitted {fit.value('tare_N') / 1e3:.1f} kN, in-slips median {tare_slips / 1e3:.1f} kN "
+                     f"(difference {(fit.value('tare_N') - tare_slips) / 1e3:+.1f} kN)")
+    notes.extend(fit.notes)
+    return ReplayResult(signals=sig, track=track, spans=spans, options=opts, sensor=sensor, friction=friction, fit=fit,
+                        tare_in_slips_N=tare_slips, sample_index=idx, groups=groups, span_index=k_all[idx],
+                        fit_mask=fit_mask, predict_mask=predict_mask, surface_force_N=F, modelled_hookload_N=hl,
+                        modelled_torque_Nm=tq, measured_hookload_N=hm, measured_torque_Nm=qm, trip_expected_N=exp,
+                        errors=errors, errors_torque=errors_q, errors_trip_expected=errors_exp, notes=tuple(notes),
+                        solves=model.solves)

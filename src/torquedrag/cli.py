@@ -12,7 +12,8 @@ import sys
 from .errors import TorqueDragError
 
 #: modules contributing subcommands (each defines register(subparsers))
-SUBCOMMAND_MODULES = ("torquedrag.cli_solve", "torquedrag.cli_cosim", "torquedrag.cli_sweep", "torquedrag.cli_witsml")
+SUBCOMMAND_MODULES = ("torquedrag.cli_solve", "torquedrag.cli_cosim", "torquedrag.cli_sweep", "torquedrag.cli_witsml",
+                      "torquedrag.cli_replay")
 
 
 def _exit_without_finalisation(code: int) -> None:

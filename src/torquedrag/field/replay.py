@@ -414,7 +414,7 @@ def replay(logs_or_signals, spans: Sequence[ScenarioSpan] | Scenario, options: R
                          "window covered by the scenario(s); check the time window and the thresholds")
     t = sig.time_s[idx]
     fit_mask = np.ones(len(idx), bool) if opts.fit_until_s is None else t <= opts.fit_until_s
-    predict_mask = np.ones(len(idx), bool) if opts.fit_until_s is None else ~fit_mask
+    predict_mask = np.zeros(len(idx), bool) if opts.fit_until_s is None else ~fit_mask
     v = track.velocity_m_per_s[idx]
     direction = np.array([DIRECTION[g] if DIRECTION[g] is not None else (HOISTING if vi > 0 else LOWERING)
                           for g, vi in zip(groups, v)])
@@ -499,3 +499,65 @@ def replay(logs_or_signals, spans: Sequence[ScenarioSpan] | Scenario, options: R
                         modelled_torque_Nm=tq, measured_hookload_N=hm, measured_torque_Nm=qm, trip_expected_N=exp,
                         errors=errors, errors_torque=errors_q, errors_trip_expected=errors_exp, notes=tuple(notes),
                         solves=model.solves)
+
+
+# --------------------------------------------------------------------------- chart lines
+
+@dataclass(frozen=True, eq=False)
+class BroomLine:
+    """Indicated hookload / torque vs bit depth for one scenario, operation and friction factor."""
+
+    span: int
+    operation: str
+    mu: float
+    fitted: bool
+    bit_depth_m: np.ndarray
+    hookload_N: np.ndarray
+    torque_Nm: np.ndarray
+
+
+def broomstick_lines(res: ReplayResult, mus: Sequence[float] = (0.1, 0.2, 0.3, 0.4), points: int = 25) -> list[BroomLine]:
+    """Modelled pick-up, rotating and slack-off lines over each scenario's measured depth range, through the
+    fitted sensor (tare, sheave factors), for the friction factors ``mus`` and the fitted one.
+
+    With ``friction = 'one'`` the fitted line uses the fitted mu; otherwise the fitted values per operation
+    (or cased/open) are drawn as the fitted lines.
+    """
+    out = []
+    sensor = res.sensor
+    dirs = {"trip_out": HOISTING, "rotate": STATIC, "trip_in": LOWERING}
+    for k, sp in enumerate(res.spans):
+        m = res.span_index == k
+        if not m.any():
+            continue
+        d = res.bit_depth_m[m]
+        prep = prepare(sp.scenario)
+        td = prep.grid.total_md_m
+        lo, hi = max(float(d.min()) - 30.0, 1.0), min(float(d.max()) + 30.0, td)
+        grid = np.linspace(lo, hi, points)
+        fitted_mu = {op: res.friction.get("mu", res.friction.get({"trip_out": "mu_trip_out", "trip_in": "mu_trip_in",
+                                                                    "rotate": "mu_rotate"}[op]))
+                     for op in dirs}
+        for op, direction in dirs.items():
+            cases = [(float(mu), False) for mu in mus]
+            fm = fitted_mu[op]
+            if fm is not None:
+                cases.append((float(fm), True))
+            elif res.options.friction == "cased_open":
+                cases.append((math.nan, True))
+            for mu, is_fit in cases:
+                hl = np.empty(points)
+                tq = np.empty(points)
+                if is_fit and res.options.friction == "cased_open":
+                    shoe = sp.scenario.hole.shoe_md_m
+                    prof = FrictionProfile((0.0, float(shoe)), (res.friction["mu_cased"], res.friction["mu_open"]))
+                    p2, mu_arg = Prepared(replace(sp.scenario, hole=replace(sp.scenario.hole, friction=prof)), prep.grid), None
+                else:
+                    p2, mu_arg = prep, mu
+                for j, dd in enumerate(grid):
+                    kw = {"rpm": 60.0} if op == "rotate" else {"axial_velocity_m_per_s": 0.3, "rpm": 0.0}
+                    r = solve(p2, operation=op, friction=mu_arg, model=res.options.model, bit_depth_m=float(dd),
+                              profiles=False, **kw)
+                    hl[j], tq[j] = r.surface_axial_force_N, r.surface_torque_Nm
+                out.append(BroomLine(k, op, mu, is_fit, grid, sensor.hookload(hl, direction), sensor.torque(tq)))
+    return out

@@ -1,0 +1,175 @@
+"""``torquedrag replay``: real rig logs through the model -- states, fitted friction and sensor, predicted hookload."""
+from __future__ import annotations
+
+import json
+import math
+import re
+import sys
+
+from .errors import InputError
+
+_AT = re.compile(r"^(?P<path>.+?)@(?P<time>\d{4}-\d{2}-\d{2}T[0-9:.]+(?:Z|[+-]\d{2}:?\d{2})?)$")
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "replay", help="replay rig time logs (WITSML/CSV) through the model: states, friction fit, predicted hookload",
+        description="Detects the rig state of every sample (in slips, tripping, reaming, rotating, drilling, "
+                    "circulating) and keeps the steady ones; fits the friction factor(s) and the hookload measurement "
+                    "model (tare, optionally the sheave efficiency) on the samples up to --fit-until and predicts "
+                    "every steady sample. Errors per state (RMS, bias, max) for the fit and the held-out samples, "
+                    "beside the service company's expected hookload (TRIPEXPHKLD) where the logs have it.")
+    p.add_argument("scenario", nargs="+", metavar="SCENARIO[@ISO-TIME]",
+                   help="scenario TOML; with @TIME it describes the string from that time on (several: the string "
+                        "changes, e.g. A.toml@2016-10-04T17:00Z B.toml@2016-10-05T00:15Z); samples before the first "
+                        "start are not modelled")
+    p.add_argument("--log", action="append", required=True, metavar="PATH",
+                   help="WITSML 1.4.1.1 log file(s) or CSV, or a folder of them (repeatable)")
+    p.add_argument("--fit-until", metavar="ISO-TIME", help="fit on the samples up to this time, predict the rest "
+                   "(default: fit on all samples)")
+    p.add_argument("--from", dest="start", metavar="ISO-TIME", help="ignore samples before this time")
+    p.add_argument("--to", dest="end", metavar="ISO-TIME", help="ignore samples after this time")
+    p.add_argument("--friction", choices=("one", "cased_open", "by_operation"), default="one",
+                   help="one factor (default), cased/open hole (needs hole.shoe_md_m), or one per operation "
+                        "(pick-up, slack-off, rotating)")
+    p.add_argument("--tare", default="fit", metavar="fit|slips|N",
+                   help="travelling-equipment weight: fitted (default), the in-slips median, or a value in N")
+    p.add_argument("--sheave-efficiency", type=float, default=1.0, metavar="E",
+                   help="per-sheave efficiency of the block and tackle for the deadline sensor (default 1: ideal)")
+    p.add_argument("--lines", type=int, default=10, metavar="N", help="lines strung between crown and block (default 10)")
+    p.add_argument("--fit-sheave", action="store_true", help="fit the sheave efficiency too")
+    p.add_argument("--torque-offset", type=float, metavar="NM",
+                   help="torque gauge zero [N.m] (default: median torque on the hook without rotation)")
+    p.add_argument("--no-torque", action="store_true", help="fit hookloads only")
+    p.add_argument("--model", choices=("stiff", "soft"), help="override the scenarios' model")
+    p.add_argument("--online", action="store_true",
+                   help="monitoring: predict each sample only from the samples before it, re-fit per stand, flag "
+                        "readings outside the band")
+    p.add_argument("--band-sigma", type=float, default=3.0, metavar="K",
+                   help="--online: flag a reading more than K prediction sigmas from the model (default 3)")
+    p.add_argument("--fmu", nargs="?", const="", metavar="FMU_DIR",
+                   help="also drive the built TorqueDrag FMU (python build_fmu.py) with the measured velocity and rpm "
+                        "and report its errors and its largest difference from the library")
+    p.add_argument("--json", action="store_true", help="print the report as one JSON object (the last stdout line)")
+    p.add_argument("--png", metavar="FILE", help="broomstick chart: measured points over the modelled lines")
+    p.add_argument("--rrd", metavar="FILE", help="rerun recording: measured vs modelled on the log's time line")
+    p.set_defaults(func=run_replay_cli)
+
+
+def _time(text: str | None, what: str):
+    if text is None:
+        return None
+    from .field.logs import parse_utc
+
+    return parse_utc(text, "command line", what)[0]
+
+
+def parse_scenario_args(items):
+    """``PATH[@ISO]`` items -> ScenarioSpan list (loaded)."""
+    from .field.replay import ScenarioSpan
+    from .scenario import load_scenario
+
+    spans = []
+    for k, item in enumerate(items):
+        m = _AT.match(item)
+        path, start = (m.group("path"), _time(m.group("time"), f"scenario[{k}] start")) if m else (item, None)
+        if start is None:
+            if k > 0:
+                raise InputError("command line", f"scenario[{k}]", item,
+                                 "every scenario after the first needs @ISO-TIME: the time the string changed")
+            start = -math.inf
+        spans.append(ScenarioSpan(load_scenario(path), start, path))
+    return spans
+
+
+def _tare(text: str):
+    t = text.strip().lower()
+    if t == "fit":
+        return None, False
+    if t == "slips":
+        return None, True
+    try:
+        v = float(text)
+    except ValueError:
+        raise InputError("command line", "--tare", text, "expected fit, slips or a weight in N") from None
+    if not (math.isfinite(v) and v >= 0):
+        raise InputError("command line", "--tare", text, "expected a weight >= 0 N")
+    return v, False
+
+
+def _fmt(s, key="rms_pct"):
+    return "-" if s is None else f"{s['n']:4d}  {s['rms_N'] / 1e3:7.1f} kN {s['rms_pct']:5.2f} %  bias {s['bias_N'] / 1e3:+7.1f} kN  max {s['max_abs_N'] / 1e3:6.1f} kN"
+
+
+def _print_table(summary: dict) -> None:
+    out = sys.stdout
+    out.write("fitted: " + ", ".join(
+        f"{k} = {v:.6g}" + (f" +- {summary['standard_errors'][k]:.2g}" if summary['standard_errors'].get(k) is not None else "")
+        for k, v in summary["fitted"].items()) + "\n")
+    if summary.get("tare_in_slips_N") is not None:
+        out.write(f"tare in slips (median): {summary['tare_in_slips_N'] / 1e3:.1f} kN\n")
+    out.write(f"steady samples: {summary['steady_states']}  (fit {summary['samples']['fit']}, predict "
+              f"{summary['samples']['predict']})\n")
+    for phase in ("fit", "predict"):
+        for st, s in summary["errors"][phase].items():
+            out.write(f"{phase:8s} {st:9s} hookload  n {_fmt(s)}\n")
+            e = summary["errors_trip_expected"][phase].get(st)
+            if e:
+                out.write(f"{'':8s} {'':9s} TRIPEXPHKLD n {_fmt(e)}\n")
+            q = summary["errors_torque"][phase].get(st)
+            if q:
+                out.write(f"{'':8s} {'':9s} torque n {q['n']} rms {q['rms_N']:.0f} N.m\n")
+    for k in ("online", "fmu"):
+        if summary.get(k):
+            out.write(f"{k}: " + json.dumps({kk: vv for kk, vv in summary[k].items() if kk in ("errors", "max_rel_diff_hookload", "flags")})[:2000] + "\n")
+    for n in summary["notes"]:
+        out.write(f"note: {n}\n")
+
+
+def run_replay_cli(args) -> int:
+    from .field.logs import read_logs
+    from .field.replay import ReplayOptions, replay
+
+    spans = parse_scenario_args(args.scenario)
+    tare, from_slips = _tare(args.tare)
+    opts = ReplayOptions(fit_until_s=_time(args.fit_until, "--fit-until"), friction=args.friction, tare_N=tare,
+                         tare_from_slips=from_slips, sheave_efficiency=args.sheave_efficiency, lines=args.lines,
+                         fit_sheave=args.fit_sheave, torque_offset_Nm=args.torque_offset, use_torque=not args.no_torque,
+                         model=args.model, start_s=_time(args.start, "--from"), end_s=_time(args.end, "--to"))
+    logs = read_logs(args.log)
+    res = replay(logs, spans, opts)
+    summary = res.summary()
+    if args.online:
+        from .field.monitor import monitor
+
+        summary["online"] = monitor(res, band_sigma=args.band_sigma).summary()
+    if args.fmu is not None:
+        if args.friction != "one":
+            raise InputError("command line", "--fmu", args.friction, "the FMU takes one friction factor: use --friction one")
+        from .cosim.replay_fmu import replay_through_fmu
+
+        summary["fmu"] = replay_through_fmu(res, fmu_dir=args.fmu or None)
+        args.hosted_fmus = True
+    if args.png:
+        from .viz.replay_chart import replay_chart
+
+        replay_chart(res, args.png)
+    if args.rrd:
+        from .viz.replay_rerun import record_replay
+
+        record_replay(res, args.rrd)
+    if args.json:
+        sys.stdout.write(json.dumps(summary, allow_nan=False, default=_json_default) + "\n")
+    else:
+        _print_table(summary)
+    return 0
+
+
+def _json_default(o):
+    import numpy as np
+
+    if isinstance(o, (np.floating, np.integer)):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    raise TypeError(type(o).__name__)

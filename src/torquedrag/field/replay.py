@@ -226,21 +226,26 @@ class SampleModel:
 
     _dir = None  # set by replay: +1/-1 axial direction per sample (for ream)
 
-    def _solve(self, prep: Prepared, i: int, mu):
+    def motion_inputs(self, i: int) -> tuple[str, dict]:
+        """(operation, solve keyword arguments) of sample ``i``: its measured speed and rpm."""
         g = self.groups[i]
-        op = {"trip_out": "trip_out", "trip_in": "trip_in", "rotate": "rotate", "drill": "drill"}.get(g)
         rpm = float(self.rpm[i]) if self.rpm[i] > self.th.rpm_min else 0.0
-        kw = {}
         if g == "ream":
-            op = "trip_out" if self._dir[i] > 0 else "trip_in"
-            kw = dict(axial_velocity_m_per_s=float(self.v[i]), rpm=rpm)
-        elif g in ("trip_out", "trip_in"):
-            kw = dict(axial_velocity_m_per_s=max(float(self.v[i]), 1e-3), rpm=rpm)
-        elif g == "rotate":
-            kw = dict(rpm=max(rpm, self.th.rpm_min))
-        elif g == "drill":
-            kw = dict(axial_velocity_m_per_s=float(self.v[i]), rpm=max(rpm, 1e-3),
-                      weight_on_bit_N=float(self.wob[i]))
+            return ("trip_out" if self._dir[i] > 0 else "trip_in"), dict(axial_velocity_m_per_s=float(self.v[i]), rpm=rpm)
+        if g in ("trip_out", "trip_in"):
+            return g, dict(axial_velocity_m_per_s=max(float(self.v[i]), 1e-3), rpm=rpm)
+        if g == "rotate":
+            return g, dict(rpm=max(rpm, self.th.rpm_min))
+        return "drill", dict(axial_velocity_m_per_s=float(self.v[i]), rpm=max(rpm, 1e-3), weight_on_bit_N=float(self.wob[i]))
+
+    def signed_inputs(self, i: int) -> tuple[float, float, float]:
+        """(axial velocity [m/s, + out], rpm, WOB [N]) of sample ``i``, as an FMU takes them."""
+        op, kw = self.motion_inputs(i)
+        sign = {"trip_out": 1.0, "trip_in": -1.0, "rotate": 0.0, "drill": -1.0}[op]
+        return sign * kw.get("axial_velocity_m_per_s", 0.0), kw.get("rpm", 0.0), kw.get("weight_on_bit_N", 0.0)
+
+    def _solve(self, prep: Prepared, i: int, mu):
+        op, kw = self.motion_inputs(i)
         self.solves += 1
         r = solve(prep, operation=op, friction=mu, model=self.model, bit_depth_m=float(self.d[i]),
                   profiles=False, **kw)
@@ -337,6 +342,8 @@ class ReplayResult:
     errors_trip_expected: dict
     notes: tuple[str, ...] = ()
     solves: int = 0
+    model: "SampleModel | None" = None
+    direction: np.ndarray | None = None
 
     @property
     def time_s(self) -> np.ndarray:
@@ -498,7 +505,7 @@ def replay(logs_or_signals, spans: Sequence[ScenarioSpan] | Scenario, options: R
                         fit_mask=fit_mask, predict_mask=predict_mask, surface_force_N=F, modelled_hookload_N=hl,
                         modelled_torque_Nm=tq, measured_hookload_N=hm, measured_torque_Nm=qm, trip_expected_N=exp,
                         errors=errors, errors_torque=errors_q, errors_trip_expected=errors_exp, notes=tuple(notes),
-                        solves=model.solves)
+                        solves=model.solves, model=model, direction=direction)
 
 
 # --------------------------------------------------------------------------- chart lines

@@ -32,8 +32,10 @@ def register(sub) -> None:
     p.add_argument("--friction", choices=("one", "cased_open", "by_operation"), default="one",
                    help="one factor (default), cased/open hole (needs hole.shoe_md_m), or one per operation "
                         "(pick-up, slack-off, rotating)")
-    p.add_argument("--tare", default="fit", metavar="fit|slips|N",
-                   help="travelling-equipment weight: fitted (default), the in-slips median, or a value in N")
+    p.add_argument("--tare", default="auto", metavar="auto|fit|slips|N",
+                   help="travelling-equipment weight: auto (default: fitted when the fit window has two of pick-up, "
+                        "slack-off and rotating samples, else the in-slips median: from pick-ups alone friction and "
+                        "tare are not separable), fit, slips, or a value in N")
     p.add_argument("--sheave-efficiency", type=float, default=1.0, metavar="E",
                    help="per-sheave efficiency of the block and tackle for the deadline sensor (default 1: ideal)")
     p.add_argument("--lines", type=int, default=10, metavar="N", help="lines strung between crown and block (default 10)")
@@ -84,6 +86,8 @@ def parse_scenario_args(items):
 
 def _tare(text: str):
     t = text.strip().lower()
+    if t == "auto":
+        return None, None
     if t == "fit":
         return None, False
     if t == "slips":
@@ -91,7 +95,7 @@ def _tare(text: str):
     try:
         v = float(text)
     except ValueError:
-        raise InputError("command line", "--tare", text, "expected fit, slips or a weight in N") from None
+        raise InputError("command line", "--tare", text, "expected auto, fit, slips or a weight in N") from None
     if not (math.isfinite(v) and v >= 0):
         raise InputError("command line", "--tare", text, "expected a weight >= 0 N")
     return v, False
@@ -130,6 +134,10 @@ def run_replay_cli(args) -> int:
     from .field.logs import read_logs
     from .field.replay import ReplayOptions, replay
 
+    if args.fmu is not None and args.friction != "one":
+        raise InputError("command line", "--fmu", args.friction, "the FMU takes one friction factor: use --friction one")
+    if args.online and args.friction != "one":
+        raise InputError("command line", "--online", args.friction, "monitoring fits one friction factor: use --friction one")
     spans = parse_scenario_args(args.scenario)
     tare, from_slips = _tare(args.tare)
     opts = ReplayOptions(fit_until_s=_time(args.fit_until, "--fit-until"), friction=args.friction, tare_N=tare,
@@ -144,8 +152,6 @@ def run_replay_cli(args) -> int:
 
         summary["online"] = monitor(res, band_sigma=args.band_sigma).summary()
     if args.fmu is not None:
-        if args.friction != "one":
-            raise InputError("command line", "--fmu", args.friction, "the FMU takes one friction factor: use --friction one")
         from .cosim.replay_fmu import replay_through_fmu
 
         summary["fmu"] = replay_through_fmu(res, fmu_dir=args.fmu or None)

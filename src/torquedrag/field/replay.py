@@ -55,8 +55,9 @@ class ReplayOptions:
 
     fit_until_s: float | None = None
     friction: str = "one"
-    tare_N: float | None = None            # fixed tare; None: fitted (start: the in-slips median)
-    tare_from_slips: bool = False          # fix the tare at the in-slips median instead of fitting it
+    tare_N: float | None = None            # fixed tare; None: see tare_from_slips
+    tare_from_slips: bool | None = None    # True: the in-slips median; False: fitted; None (auto): fitted when the
+                                           # fit window has two of pick-up / slack-off / rotating, else in-slips
     sheave_efficiency: float = 1.0
     lines: int = 10
     fit_sheave: bool = False
@@ -400,6 +401,8 @@ def replay(logs_or_signals, spans: Sequence[ScenarioSpan] | Scenario, options: R
     opts = options
     if isinstance(spans, Scenario):
         spans = (ScenarioSpan(spans),)
+    elif isinstance(spans, ScenarioSpan):
+        spans = (spans,)
     spans = tuple(spans)
     if not spans:
         raise InputError("replay", "scenario", None, "expected at least one scenario")
@@ -455,8 +458,16 @@ def replay(logs_or_signals, spans: Sequence[ScenarioSpan] | Scenario, options: R
     mu0 = float(np.mean(spans[0].scenario.hole.friction.mu))
     mu0 = min(max(mu0, 0.05), 0.6)
     params = [Parameter(n, mu0, 0.0, 1.0, 0.05) for n in fnames]
-    fixed_tare = opts.tare_N if opts.tare_N is not None else (tare_slips if opts.tare_from_slips else None)
-    if opts.tare_from_slips and tare_slips is None:
+    from_slips = opts.tare_from_slips
+    if from_slips is None and opts.tare_N is None:
+        kinds = {g for g in fit_groups if g in ("trip_out", "trip_in", "rotate")}
+        from_slips = len(kinds) < 2 and tare_slips is not None
+        if from_slips:
+            notes.append(f"tare fixed at the in-slips median ({tare_slips / 1e3:.1f} kN): the fit window has only "
+                         f"{', '.join(sorted(kinds)) or 'no'} samples, from which friction and tare are not separable "
+                         "(--tare fit to fit it anyway)")
+    fixed_tare = opts.tare_N if opts.tare_N is not None else (tare_slips if from_slips else None)
+    if from_slips and tare_slips is None:
         raise InputError("replay", "tare", "slips", "no in-slips sample to read the tare from; fit it or give --tare")
     if fixed_tare is None:
         t0 = tare_slips if tare_slips is not None else initial_tare(sig)

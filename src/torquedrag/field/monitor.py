@@ -1,0 +1,140 @@
+"""Online monitoring: each steady sample predicted only from the samples before it; friction re-fitted per stand.
+
+The modelled steady samples of a replay are taken in time order and grouped into stands (a stand ends
+when the string goes into the slips).  Before each stand, the friction factor (and the tare, when the
+replay fits it) is re-fitted on every steady sample of the earlier stands; the stand's samples are
+predicted with those values, with a band of ``band_sigma`` prediction standard deviations
+(sigma_pred^2 = sigma_fit^2 + g^T C g: residual scatter plus the parameter covariance C carried
+through the model's gradient g).  A reading outside the band is flagged: the early warning of a
+tight hole (overpull) or of a string that hangs up (slack-off below the band).
+
+The model is evaluated on a friction grid once per sample (a cubic spline in mu between solves at
+mu = 0, 0.05, ..., 0.8), so the per-stand re-fits need no further solves.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InputError
+from .hookload_model import HookloadSensor, Parameter, fit_least_squares
+from .replay import REPORT_GROUPS, _stats_table, format_utc
+
+MU_GRID = np.round(np.arange(0.0, 0.8001, 0.05), 10)
+
+
+@dataclass(frozen=True, eq=False)
+class MonitorResult:
+    """Online predictions (SI), per modelled sample of the replay, and the per-stand friction estimates."""
+
+    predicted_hookload_N: np.ndarray
+    band_N: np.ndarray              # half-width of the band [N]
+    flagged: np.ndarray             # reading outside the band
+    warm_up: np.ndarray             # predicted from the prior (fewer past samples than parameters + 2)
+    stand: np.ndarray               # stand number per sample
+    stands: tuple[dict, ...]        # per stand: start time, n past samples, mu, its 95 % interval, tare
+    errors: dict
+    band_sigma: float
+    time_s: np.ndarray
+    measured_hookload_N: np.ndarray
+
+    def summary(self) -> dict:
+        flags = [{"time": format_utc(t), "measured_N": float(m), "predicted_N": float(p), "band_N": float(b)}
+                 for t, m, p, b, f in zip(self.time_s, self.measured_hookload_N, self.predicted_hookload_N,
+                                          self.band_N, self.flagged) if f]
+        return {"errors": self.errors, "band_sigma": self.band_sigma, "n_flagged": int(self.flagged.sum()),
+                "n_warm_up": int(self.warm_up.sum()), "flags": flags[:200], "stands": list(self.stands)}
+
+
+def _surrogate(res):
+    """Modelled surface force per sample on MU_GRID -> a function mu -> (F, dF/dmu)."""
+    from scipy.interpolate import CubicSpline
+
+    model = res.model
+    grid = np.array([model({"mu": float(m)})[0] for m in MU_GRID])  # (n_mu, n_samples)
+    cs = CubicSpline(MU_GRID, grid, axis=0)
+    return lambda mu: (cs(mu), cs(mu, 1))
+
+
+def monitor(res, *, band_sigma: float = 3.0, min_past: int | None = None) -> MonitorResult:
+    """Online re-fit and prediction over a ``ReplayResult`` (friction 'one'); see the module docstring."""
+    if res.options.friction != "one":
+        raise InputError("monitor", "friction", res.options.friction, "online monitoring fits one friction factor: use --friction one")
+    if not (math.isfinite(band_sigma) and band_sigma > 0):
+        raise InputError("monitor", "band_sigma", band_sigma, "expected a number of standard deviations > 0")
+    sig, track = res.signals, res.track
+    order = np.argsort(res.time_s, kind="stable")
+    t = res.time_s
+    # stands: count the entries into the slips up to each sample
+    slips = track.code == track.code.dtype.type(1)  # CODE['in_slips'] == 1
+    entries = np.flatnonzero(slips[1:] & ~slips[:-1]) + 1
+    stand = np.searchsorted(sig.time_s[entries], t, side="right")
+    F_of = _surrogate(res)
+    direction = res.direction
+    hm = res.measured_hookload_N
+    fit_tare = res.fit is not None and "tare_N" in res.fit.names
+    sens0 = res.sensor
+    mu_prior = float(np.mean(res.spans[0].scenario.hole.friction.mu))
+    k_par = 2 if fit_tare else 1
+    min_past = (k_par + 2) if min_past is None else int(min_past)
+    n = len(t)
+    pred = np.full(n, np.nan)
+    band = np.full(n, np.nan)
+    warm = np.zeros(n, bool)
+    stands = []
+    slip_hk = np.where(slips, sig.hookload_N, np.nan)
+    for s in np.unique(stand):
+        rows = np.flatnonzero(stand == s)
+        t0 = float(t[rows].min())
+        past = np.flatnonzero(t < t0)
+        past = past[np.isfinite(hm[past])]
+        # the prior tare: the in-slips median so far
+        sl = slip_hk[(sig.time_s < t0) & np.isfinite(slip_hk)]
+        tare_prior = float(np.median(sl)) if sl.size else sens0.tare_N
+
+        def reading(values, idx):
+            F, _ = F_of(values["mu"])
+            s_ = HookloadSensor(tare_N=values.get("tare_N", tare_prior if fit_tare else sens0.tare_N),
+                                sheave_efficiency=sens0.sheave_efficiency, lines=sens0.lines)
+            return s_.hookload(F[idx], direction[idx])
+
+        entry = {"stand": int(s), "from": format_utc(t0), "n_past": int(past.size)}
+        if past.size < min_past:
+            vals = {"mu": mu_prior}
+            if fit_tare:
+                vals["tare_N"] = tare_prior
+            sigma, cov = None, None
+            warm[rows] = True
+            entry.update(mu=mu_prior, mu_ci95=None, warm_up=True)
+        else:
+            params = [Parameter("mu", min(max(mu_prior, 0.01), 0.79), 0.0, 0.8, 0.05)]
+            if fit_tare:
+                params.append(Parameter("tare_N", max(tare_prior, 0.0), 0.0, max(5 * tare_prior, 5e6), 1e4))
+            fr = fit_least_squares(lambda v: (reading(v, past) - hm[past], np.empty(0)), params)
+            vals = fr.as_dict()
+            sigma, cov = fr.sigma_hookload_N, fr.covariance
+            se_mu = fr.standard_error("mu")
+            entry.update(mu=vals["mu"], mu_ci95=[vals["mu"] - 1.96 * se_mu, vals["mu"] + 1.96 * se_mu]
+                         if math.isfinite(se_mu) else None, warm_up=False)
+            if fit_tare:
+                entry["tare_N"] = vals["tare_N"]
+        p = reading(vals, rows)
+        pred[rows] = p
+        if sigma is not None and cov is not None and np.isfinite(cov).all():
+            # gradient of the reading: d/dmu through the spline, d/dtare = sensor factor
+            _, dF = F_of(vals["mu"])
+            fac = HookloadSensor(sheave_efficiency=sens0.sheave_efficiency, lines=sens0.lines).factor(direction[rows])
+            g = [fac * dF[rows]]
+            if fit_tare:
+                g.append(fac)
+            G = np.vstack(g).T
+            var = sigma ** 2 + np.einsum("ij,jk,ik->i", G, cov, G)
+            band[rows] = band_sigma * np.sqrt(var)
+        stands.append(entry)
+    flagged = np.isfinite(band) & (np.abs(hm - pred) > band)
+    ok = ~warm
+    errors = _stats_table(res.groups, np.zeros(n, bool), ok, hm, pred)["predict"]
+    return MonitorResult(predicted_hookload_N=pred, band_N=band, flagged=flagged, warm_up=warm, stand=stand,
+                         stands=tuple(stands), errors=errors, band_sigma=band_sigma, time_s=t, measured_hookload_N=hm)

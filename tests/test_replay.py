@@ -1,0 +1,135 @@
+"""Replay: synthetic logs made by the model (known friction and tare) recovered end to end; the CLI
+(files in, JSON out, one-line errors); the FMU replay equal to the library."""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import torquedrag as td
+from conftest import ROOT, SRC
+from test_states import TARE, j_well, synthetic_run  # noqa: F401  (the fixture is used by name)
+from torquedrag.cli import main
+from torquedrag.field.logs import format_utc
+from torquedrag.field.monitor import monitor
+from torquedrag.field.replay import ReplayOptions, ScenarioSpan, replay
+
+TRIPS = (
+    ("in_slips", 60, 0.0, 0.0, 0.0, 0.0, False),
+    ("trip_out", 90, 0.3, 0.0, 0.0, 0.0, True),
+    ("in_slips", 60, 0.0, 0.0, 0.0, 0.0, False),
+    ("trip_out", 90, 0.3, 0.0, 0.0, 0.0, True),
+    ("in_slips", 60, 0.0, 0.0, 0.0, 0.0, False),
+    ("trip_out", 90, 0.3, 0.0, 0.0, 0.0, True),
+    ("in_slips", 60, 0.0, 0.0, 0.0, 0.0, False),
+    ("trip_in", 90, -0.5, 0.0, 0.0, 0.0, True),
+    ("in_slips", 60, 0.0, 0.0, 0.0, 0.0, False),
+    ("trip_in", 90, -0.5, 0.0, 0.0, 0.0, True),
+    ("in_slips", 60, 0.0, 0.0, 0.0, 0.0, False),
+    ("rotate", 120, 0.0, 80.0, 0.0, 0.0, True),
+    ("in_slips", 60, 0.0, 0.0, 0.0, 0.0, False),
+    ("trip_in", 90, -0.5, 0.0, 0.0, 0.0, True),
+    ("in_slips", 60, 0.0, 0.0, 0.0, 0.0, False),
+)
+
+
+def write_csv_logs(folder, sig):
+    """The synthetic signals as two CSV logs: main (15 s) and fine (5 s bit depth)."""
+    folder.mkdir(exist_ok=True)
+    with open(folder / "main.csv", "w") as f:
+        f.write("time,hookload_N,bit_depth_m,surface_rpm,surface_torque_Nm,hole_depth_m\n")
+        for i in range(len(sig)):
+            f.write(f"{format_utc(sig.time_s[i])},{sig.hookload_N[i]:.3f},{sig.bit_depth_m[i]:.6f},{sig.rpm[i]:.3f},"
+                    f"{sig.surface_torque_Nm[i]:.3f},{sig.hole_depth_m[i]:.3f}\n")
+    ts, ds = sig.velocity_source
+    with open(folder / "fine.csv", "w") as f:
+        f.write("time,bit_depth_m\n")
+        for t, d in zip(ts, ds):
+            f.write(f"{format_utc(t)},{d:.6f}\n")
+    return folder
+
+
+def test_replay_recovers_friction_and_tare_and_predicts_held_out(j_well):
+    sig, truth, bounds = synthetic_run(j_well, seq=TRIPS, mu=0.25, noise_N=3e3, seed=1)
+    sc = td.load_scenario(j_well)
+    t_fit = bounds[7]  # fit on the pick-ups, predict the slack-offs and the rotation
+    res = replay(sig, ScenarioSpan(sc), ReplayOptions(fit_until_s=t_fit))
+    # pick-ups only in the fit window: the tare is read in the slips (auto), only mu is fitted
+    assert res.fit.names == ("mu",) and res.sensor.tare_N == pytest.approx(TARE, abs=2e3)
+    mu, se = res.fit.value("mu"), res.fit.standard_error("mu")
+    assert abs(mu - 0.25) < 3 * se + 1e-3, (mu, se)
+    # fitting the tare from pick-ups alone: honest (large) errors, mu and tare strongly correlated
+    both = replay(sig, ScenarioSpan(sc), ReplayOptions(fit_until_s=t_fit, tare_from_slips=False))
+    assert both.fit.standard_error("mu") > 10 * se
+    assert abs(both.fit.value("mu") - 0.25) < 3 * both.fit.standard_error("mu")
+    assert both.fit.summary()["correlations"]["mu/tare_N"] < -0.95
+    # pick-ups and slack-offs together: both separable, both recovered
+    allfit = replay(sig, ScenarioSpan(sc), ReplayOptions(tare_from_slips=False))
+    for name, true in (("mu", 0.25), ("tare_N", TARE)):
+        assert abs(allfit.fit.value(name) - true) < 3 * allfit.fit.standard_error(name), name
+    e = res.errors
+    assert set(e["fit"]) == {"trip_out"} and {"trip_in", "rotate"} <= set(e["predict"])
+    # held out: the error is the noise (3 kN) plus what the fitted parameters' uncertainty carries
+    assert e["predict"]["trip_in"]["rms_N"] < 12e3
+    assert e["predict"]["rotate"]["rms_N"] < 12e3
+    assert e["fit"]["trip_out"]["rms_N"] == pytest.approx(3e3, rel=0.5)
+    # the online monitor: only the past, no flags on a clean well
+    mon = monitor(res)
+    assert mon.flagged.sum() <= 1
+    assert mon.errors["trip_in"]["rms_N"] < 15e3
+
+
+def test_cli_replay_from_csv_logs_json_and_png(j_well, tmp_path, capsys):
+    sig, truth, bounds = synthetic_run(j_well, seq=TRIPS, mu=0.25, noise_N=3e3, seed=2)
+    logs = write_csv_logs(tmp_path / "logs", sig)
+    png = tmp_path / "replay.png"
+    code = main(["replay", str(j_well), "--log", str(logs), "--fit-until", format_utc(bounds[7]), "--json",
+                 "--png", str(png), "--online"])
+    out = capsys.readouterr().out.strip().splitlines()
+    assert code == 0
+    d = json.loads(out[-1])
+    assert abs(d["fitted"]["mu"] - 0.25) < 3 * d["standard_errors"]["mu"] + 1e-3
+    for phase in ("fit", "predict"):
+        for st, s in d["errors"][phase].items():
+            assert set(s) == {"n", "rms_N", "rms_pct", "bias_N", "max_abs_N"} and s["n"] > 0
+    assert "trip_in" in d["errors"]["predict"] and "online" in d
+    assert png.stat().st_size > 20000
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["--log", "nope/"], "nope"),
+    (["--log", "LOGS", "--fit-until", "yesterday"], "--fit-until"),
+    (["--log", "LOGS", "--tare", "heavy"], "--tare"),
+    (["--log", "LOGS", "--friction", "cased_open", "--fmu"], "--fmu"),
+    (["SC2", "--log", "LOGS"], "@ISO-TIME"),
+])
+def test_cli_errors_are_one_line(j_well, tmp_path, capsys, args, needle):
+    sig, _, _ = synthetic_run(j_well, seq=TRIPS[:4], noise_N=0.0)
+    logs = write_csv_logs(tmp_path / "logs", sig)
+    argv = ["replay", str(j_well)] + [str(logs) if a == "LOGS" else str(j_well) if a == "SC2" else a for a in args]
+    code = main(argv)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2
+    assert len(err) == 1 and err[0].startswith("torquedrag: error:") and needle in err[0], err
+
+
+@pytest.mark.integration
+def test_replay_through_fmu_equals_library(j_well, tmp_path, built_fmus):
+    """The built FMU, driven by the measured velocity and rpm, gives the library's modelled loads (0.1 %)."""
+    sig, _, bounds = synthetic_run(j_well, seq=TRIPS, mu=0.25, noise_N=3e3, seed=3)
+    logs = write_csv_logs(tmp_path / "logs", sig)
+    r = subprocess.run([sys.executable, "-m", "torquedrag.cli", "replay", str(j_well), "--log", str(logs),
+                        "--fit-until", format_utc(bounds[7]), "--fmu", str(built_fmus["dir"]), "--json"],
+                       cwd=ROOT, env=dict(os.environ, PYTHONPATH=str(SRC)), capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    d = json.loads(r.stdout.strip().splitlines()[-1])
+    f = d["fmu"]
+    assert f["samples"] == d["samples"]["modelled"] > 10
+    assert f["max_rel_diff_hookload"] < 1e-3
+    for phase in ("fit", "predict"):
+        for st, s in d["errors"][phase].items():
+            assert f["errors"][phase][st]["rms_N"] == pytest.approx(s["rms_N"], rel=1e-3)

@@ -74,11 +74,13 @@ def monitor(res, *, band_sigma: float = 3.0, min_past: int | None = None) -> Mon
     F_of = _surrogate(res)
     direction = res.direction
     hm = res.measured_hookload_N
-    fit_tare = res.fit is not None and "tare_N" in res.fit.names
+    # the tare is re-fitted with mu when the replay lets it (not fixed by the user) and the past samples
+    # hold two kinds of motion (pick-up / slack-off / rotating); else the in-slips median so far
+    may_fit_tare = res.options.tare_N is None and res.options.tare_from_slips is not True
+    groups_arr = np.array(res.groups, dtype=object)
     sens0 = res.sensor
     mu_prior = float(np.mean(res.spans[0].scenario.hole.friction.mu))
-    k_par = 2 if fit_tare else 1
-    min_past = (k_par + 2) if min_past is None else int(min_past)
+    min_past = 3 if min_past is None else int(min_past)
     n = len(t)
     pred = np.full(n, np.nan)
     band = np.full(n, np.nan)
@@ -93,18 +95,18 @@ def monitor(res, *, band_sigma: float = 3.0, min_past: int | None = None) -> Mon
         # the prior tare: the in-slips median so far
         sl = slip_hk[(sig.time_s < t0) & np.isfinite(slip_hk)]
         tare_prior = float(np.median(sl)) if sl.size else sens0.tare_N
+        kinds = {g for g in groups_arr[past] if g in ("trip_out", "trip_in", "rotate")}
+        fit_tare = may_fit_tare and len(kinds) >= 2
 
         def reading(values, idx):
             F, _ = F_of(values["mu"])
-            s_ = HookloadSensor(tare_N=values.get("tare_N", tare_prior if fit_tare else sens0.tare_N),
+            s_ = HookloadSensor(tare_N=values.get("tare_N", tare_prior),
                                 sheave_efficiency=sens0.sheave_efficiency, lines=sens0.lines)
             return s_.hookload(F[idx], direction[idx])
 
         entry = {"stand": int(s), "from": format_utc(t0), "n_past": int(past.size)}
         if past.size < min_past:
             vals = {"mu": mu_prior}
-            if fit_tare:
-                vals["tare_N"] = tare_prior
             sigma, cov = None, None
             warm[rows] = True
             entry.update(mu=mu_prior, mu_ci95=None, warm_up=True)
@@ -118,8 +120,8 @@ def monitor(res, *, band_sigma: float = 3.0, min_past: int | None = None) -> Mon
             se_mu = fr.standard_error("mu")
             entry.update(mu=vals["mu"], mu_ci95=[vals["mu"] - 1.96 * se_mu, vals["mu"] + 1.96 * se_mu]
                          if math.isfinite(se_mu) else None, warm_up=False)
-            if fit_tare:
-                entry["tare_N"] = vals["tare_N"]
+            entry["tare_N"] = vals.get("tare_N", tare_prior)
+            entry["tare_fitted"] = fit_tare
         p = reading(vals, rows)
         pred[rows] = p
         if sigma is not None and cov is not None and np.isfinite(cov).all():

@@ -32,6 +32,8 @@ from .states import (CODE, GROUP, OPERATION, STATES, RigSignals, StateThresholds
 __all__ = ["ScenarioSpan", "ReplayOptions", "ReplayResult", "signals_from_logs", "replay", "error_stats",
            "REPORT_GROUPS", "FRICTION_MODES"]
 
+#: steady samples with the bit shallower than this are not modelled (depth resets, string out of hole) [m]
+MIN_BIT_DEPTH_m = 10.0
 REPORT_GROUPS = ("trip_out", "trip_in", "ream", "rotate", "drill")
 FRICTION_MODES = ("one", "cased_open", "by_operation")
 #: block direction seen by the deadline sensor, per state group
@@ -419,6 +421,16 @@ def replay(logs_or_signals, spans: Sequence[ScenarioSpan] | Scenario, options: R
                           thresholds=opts.thresholds)
     tare_slips = estimate_tare_from_slips(sig.hookload_N, track.mask("in_slips", steady=False))
     idx, groups, _ = _modelled_samples(sig, track, spans, opts)
+    if idx.size:
+        tds = np.array([prepare(sp.scenario).grid.total_md_m for sp in spans])
+        d_s = sig.bit_depth_m[idx]
+        td_s = tds[k_all[idx]]
+        inside = (d_s >= MIN_BIT_DEPTH_m) & (d_s <= td_s * (1 + 1e-9))
+        if not inside.all():
+            notes.append(f"{int((~inside).sum())} steady sample(s) with the bit above {MIN_BIT_DEPTH_m:g} m or below "
+                         "the scenario's TD skipped (depth reference resets, string out of hole)")
+            idx = idx[inside]
+            groups = tuple(g for g, ok in zip(groups, inside) if ok)
     if idx.size == 0:
         raise InputError("replay", "steady samples", 0, "no steady tripping, rotating or drilling sample in the log "
                          "window covered by the scenario(s); check the time window and the thresholds")

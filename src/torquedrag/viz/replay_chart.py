@@ -70,6 +70,8 @@ def replay_chart(res, path, mus=(0.1, 0.2, 0.3, 0.4)) -> None:
     f = res.fit
     txt = ", ".join(f"{n} = {v:.3g} ± {s:.2g}" if np.isfinite(s) else f"{n} = {v:.3g}"
                     for n, v, s in zip(f.names, f.values, f.standard_errors)).replace("tare_N = ", "tare [N] = ")
+    if "tare_N" not in f.names:
+        txt += f"; tare {res.sensor.tare_N / 1e3:.1f} kN (in slips)"
     ax.set_title(f"Replay: measured vs modelled hookload\nfitted {txt}", fontsize=9)
     ax.legend(loc="lower left", fontsize=7, framealpha=0.9)
     if has_q:

@@ -87,8 +87,9 @@ def test_cli_replay_from_csv_logs_json_and_png(j_well, tmp_path, capsys):
     sig, truth, bounds = synthetic_run(j_well, seq=TRIPS, mu=0.25, noise_N=3e3, seed=2)
     logs = write_csv_logs(tmp_path / "logs", sig)
     png = tmp_path / "replay.png"
+    rrd = tmp_path / "replay.rrd"
     code = main(["replay", str(j_well), "--log", str(logs), "--fit-until", format_utc(bounds[7]), "--json",
-                 "--png", str(png), "--online"])
+                 "--png", str(png), "--online", "--rrd", str(rrd)])
     out = capsys.readouterr().out.strip().splitlines()
     assert code == 0
     d = json.loads(out[-1])
@@ -98,6 +99,18 @@ def test_cli_replay_from_csv_logs_json_and_png(j_well, tmp_path, capsys):
             assert set(s) == {"n", "rms_N", "rms_pct", "bias_N", "max_abs_N"} and s["n"] > 0
     assert "trip_in" in d["errors"]["predict"] and "online" in d
     assert png.stat().st_size > 20000
+    # the recording reads back: measured on every sample, modelled on every steady one, the state lane
+    import collections
+
+    import rerun as rr
+    rows = collections.Counter()
+    for ch in rr.chunk.RrdReader(str(rrd)).stream().collect().stream().to_chunks():
+        if not ch.is_static:
+            rows[str(ch.entity_path)] += ch.to_record_batch().num_rows
+    assert rows["/measured/hookload"] == len(sig)
+    assert rows["/model/hookload"] == d["samples"]["modelled"]
+    assert rows["/online/hookload"] == d["samples"]["modelled"]
+    assert rows["/state/rig"] >= 8 and rows["/well/bit"] > 0
 
 
 @pytest.mark.parametrize("args,needle", [

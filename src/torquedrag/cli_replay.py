@@ -147,10 +147,12 @@ def run_replay_cli(args) -> int:
     logs = read_logs(args.log)
     res = replay(logs, spans, opts)
     summary = res.summary()
+    mon = None
     if args.online:
         from .field.monitor import monitor
 
-        summary["online"] = monitor(res, band_sigma=args.band_sigma).summary()
+        mon = monitor(res, band_sigma=args.band_sigma)
+        summary["online"] = mon.summary()
     if args.fmu is not None:
         from .cosim.replay_fmu import replay_through_fmu
 
@@ -163,7 +165,7 @@ def run_replay_cli(args) -> int:
     if args.rrd:
         from .viz.replay_rerun import record_replay
 
-        record_replay(res, args.rrd)
+        record_replay(res, args.rrd, mon)
     if args.json:
         sys.stdout.write(json.dumps(summary, allow_nan=False, default=_json_default) + "\n")
     else:

@@ -146,3 +146,19 @@ def test_replay_through_fmu_equals_library(j_well, tmp_path, built_fmus):
     for phase in ("fit", "predict"):
         for st, s in d["errors"][phase].items():
             assert f["errors"][phase][st]["rms_N"] == pytest.approx(s["rms_N"], rel=1e-3)
+
+
+def test_replay_many_on_dask_equals_one_by_one(j_well, tmp_path):
+    """Two windows of one well as dask tasks (threads): the same summaries as run in turn."""
+    from torquedrag.field.replay import ReplayJob, replay_many
+
+    sig, _, bounds = synthetic_run(j_well, seq=TRIPS, mu=0.25, noise_N=3e3, seed=5)
+    logs = write_csv_logs(tmp_path / "logs", sig)
+    jobs = [ReplayJob((str(logs),), (str(j_well),), ReplayOptions(fit_until_s=float(bounds[7])), "pick-ups"),
+            ReplayJob((str(logs),), (str(j_well),), ReplayOptions(), "all")]
+    many = replay_many(jobs, scheduler="threads")
+    one = replay_many(jobs, scheduler="sync")
+    assert [m["label"] for m in many] == ["pick-ups", "all"]
+    for a, b in zip(many, one):
+        assert a["fitted"] == b["fitted"] and a["errors"] == b["errors"]
+    assert many[1]["samples"]["fit"] > many[0]["samples"]["fit"]

@@ -591,3 +591,46 @@ def broomstick_lines(res: ReplayResult, mus: Sequence[float] = (0.1, 0.2, 0.3, 0
                     hl[j], tq[j] = r.surface_axial_force_N, r.surface_torque_Nm
                 out.append(BroomLine(k, op, mu, is_fit, grid, sensor.hookload(hl, direction), sensor.torque(tq)))
     return out
+
+
+# --------------------------------------------------------------------------- many windows / wells on dask
+
+@dataclass(frozen=True)
+class ReplayJob:
+    """One replay of a batch: log paths, scenario arguments (``PATH[@ISO]`` texts) and options."""
+
+    logs: tuple[str, ...]
+    scenarios: tuple[str, ...]
+    options: ReplayOptions = ReplayOptions()
+    label: str = ""
+
+
+def _run_job(job: ReplayJob) -> dict:
+    from ..cli_replay import parse_scenario_args
+    from .logs import read_logs
+
+    res = replay(read_logs(list(job.logs)), parse_scenario_args(list(job.scenarios)), job.options)
+    out = res.summary()
+    out["label"] = job.label
+    return out
+
+
+def replay_many(jobs: Sequence[ReplayJob], scheduler: str = "threads"):
+    """Run independent replays (windows, wells) as dask tasks; returns their summaries in order.
+
+    ``scheduler``: a local dask scheduler (``threads``, ``processes``, ``sync``) or a dask.distributed
+    scheduler address (``tcp://host:8786``), as ``torquedrag sweep`` takes it.  Each task reads its own
+    logs and prepares its own scenarios (replays are independent: nothing is shared between tasks).
+    """
+    import dask
+    from .. import sweep
+
+    tasks = [dask.delayed(_run_job, pure=False)(j) for j in jobs]
+    s = (scheduler or "threads").strip().lower()
+    if s in ("threads", "processes", "sync", "synchronous"):
+        return list(dask.compute(*tasks, scheduler="sync" if s == "synchronous" else s))
+    client = sweep._client_for(scheduler)
+    try:
+        return list(client.gather(client.compute(tasks)))
+    finally:
+        client.close()

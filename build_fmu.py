@@ -1,13 +1,18 @@
-"""Build the FMI 2.0 co-simulation FMUs: TorqueDrag (always) and the rig FMUs when their sources exist.
+"""Build the FMI 2.0 co-simulation FMUs: TorqueDrag (always), the rig FMUs when their sources exist,
+and, for a scenario with a [cosim] table, the Schedule FMU and the whole rig as an SSP.
 
     python build_fmu.py [--scenario scenarios/paper/ideal.toml] [--out build/fmu]
 
 Each FMU carries, in ``resources/``: its adapter script from ``fmu_src/``, a copy of the
-``torquedrag`` package (so only numpy/scipy must be installed where it runs), the scenario
-in ``resources/scenario/`` with the files it references at the same relative paths, and
-``fmu_manifest.json`` (which scenario, torquedrag version).  The zip is written with sorted
-entries and fixed timestamps, and the GUID is a hash of the content, so rebuilding the same
-sources gives the same GUID (set SOURCE_DATE_EPOCH to also fix generationDateAndTime).
+``torquedrag`` package (the rig FMUs import only torquedrag.rig, no scipy), the scenario in
+``resources/scenario/`` with the files it references at the same relative paths (unless the
+adapter's ``FMU_PACK`` says it needs none), and ``fmu_manifest.json`` (which scenario, torquedrag
+version, the scenario's parameter values).  pythonfmu's modelDescription.xml is rewritten from the
+adapter's ``FMI_DECLARATIONS`` (torquedrag.fmi.modeldescription: units, initial/dependencies,
+min/max, Enumerations).  The zip is written with sorted entries and fixed timestamps, and the GUID is
+a hash of the content, so rebuilding the same sources gives the same GUID (set SOURCE_DATE_EPOCH to
+also fix generationDateAndTime).  With a [cosim] table, ``TorqueDragRig.ssp`` (SSP 1.0) couples
+Schedule, Drawworks, TopDrive and TorqueDrag the way ``torquedrag cosim`` does.
 """
 from __future__ import annotations
 
@@ -35,7 +40,8 @@ DEFAULT_SCENARIO = ROOT / "scenarios" / "paper" / "ideal.toml"
 DEFAULT_OUT = ROOT / "build" / "fmu"
 #: adapter scripts -> FMU file name (the rig ones are built only when the script exists)
 FMUS = (("torque_drag.py", "TorqueDrag.fmu", True), ("drawworks.py", "Drawworks.fmu", False),
-        ("top_drive.py", "TopDrive.fmu", False))
+        ("top_drive.py", "TopDrive.fmu", False), ("schedule.py", "Schedule.fmu", False))
+SSP_NAME = "TorqueDragRig.ssp"
 MANIFEST = "fmu_manifest.json"
 _IGNORE = shutil.ignore_patterns("__pycache__", "*.pyc", "*.nbi", "*.nbc", ".*")
 _GUID_NS = uuid.UUID("6f1c6a52-2d9e-4a43-9d54-6d2b8f0c1e57")  # namespace of torquedrag FMU GUIDs
@@ -46,7 +52,8 @@ class BuildError(Exception):
 
 
 def referenced_files(toml_path: Path) -> list[Path]:
-    """Files a scenario refers to (string values of keys ending in 'file'), relative to its folder."""
+    """Files a scenario refers to (string values of keys ending in 'file'), relative to its folder
+    (``../paper/x.csv`` stays as it is: :func:`pack_root` packs the folders above too)."""
     data = tomllib.loads(toml_path.read_text(encoding="utf-8"))
     found: list[tuple[str, str]] = []
 
@@ -70,43 +77,106 @@ def referenced_files(toml_path: Path) -> list[Path]:
             raise BuildError(f"{toml_path}: {key} = {value!r}: absolute paths cannot be packed; "
                              "put the file next to the scenario and give a relative path")
         full = (base / p).resolve()
-        if base not in full.parents:
-            raise BuildError(f"{toml_path}: {key} = {value!r}: the file is outside the scenario's folder; "
-                             "copy it next to the scenario (relative paths must resolve inside the FMU)")
         if not full.is_file():
             raise BuildError(f"{toml_path}: {key} = {value!r}: file not found ({full})")
-        out.append(full.relative_to(base))
+        out.append(Path(os.path.relpath(full, base)))
     return sorted(set(out))
 
 
-def stage(scenario: Path, tmp: Path) -> tuple[list[Path], dict]:
-    """Copy package, scenario and manifest into ``tmp``; returns the project files and the manifest."""
+def pack_root(toml_path: Path, refs: list[Path]) -> Path:
+    """The deepest folder holding the scenario and every file it refers to (packed as resources/scenario/)."""
+    base = toml_path.parent.resolve()
+    return Path(os.path.commonpath([base] + [(base / r).resolve().parent for r in refs]))
+
+
+def read_literal(script: Path, name: str) -> dict:
+    """The script's module-level ``NAME = {...}`` literal (read with ast, not imported); {} if absent."""
+    for node in ast.parse(script.read_text(encoding="utf-8")).body:
+        if isinstance(node, ast.Assign) and any(getattr(t, "id", "") == name for t in node.targets):
+            try:
+                return dict(ast.literal_eval(node.value))
+            except ValueError as e:
+                raise BuildError(f"{script}: {name} must be a literal (no names, calls or comprehensions): {e}")
+    return {}
+
+
+def stage_scenario(scenario: Path, tmp: Path) -> tuple[Path, dict, object]:
+    """Copy the scenario (and what it refers to) into ``tmp/scenario``; (folder, manifest, Scenario)."""
     sys.path.insert(0, str(ROOT / "src"))
     import torquedrag
+    from torquedrag.cosim.stepper import StringStepper
+    from torquedrag.fmi import parameter_starts
 
     scen_dir = tmp / "scenario"
     scen_dir.mkdir()
-    shutil.copy2(scenario, scen_dir / scenario.name)
     refs = referenced_files(scenario)
+    root = pack_root(scenario, refs)
+    rel_toml = scenario.resolve().relative_to(root)
+    (scen_dir / rel_toml).parent.mkdir(parents=True, exist_ok=True)
+    shutil.copy2(scenario, scen_dir / rel_toml)
+    files = [rel_toml]
     for rel in refs:
-        (scen_dir / rel).parent.mkdir(parents=True, exist_ok=True)
-        shutil.copy2(scenario.parent / rel, scen_dir / rel)
-    sc = torquedrag.load_scenario(scen_dir / scenario.name)  # the packed copy must load on its own
-    shutil.copytree(PACKAGE, tmp / "torquedrag", ignore=_IGNORE)
-    manifest = {"scenario_file": f"scenario/{scenario.name}", "scenario_name": sc.name,
-                "scenario_files": [scenario.name] + [r.as_posix() for r in refs],
-                "total_depth_m": sc.axis.total_md_m, "torquedrag_version": torquedrag.__version__,
-                "torquedrag_digest": torquedrag.package_digest()}
+        target = ((scenario.parent / rel).resolve()).relative_to(root)
+        (scen_dir / target).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(scenario.parent / rel, scen_dir / target)
+        files.append(target)
+    sc = torquedrag.load_scenario(scen_dir / rel_toml)  # the packed copy must load on its own
+    starts = parameter_starts(StringStepper.from_scenario(sc))
+    manifest = {"scenario_file": f"scenario/{rel_toml.as_posix()}", "scenario_name": sc.name,
+                "scenario_files": [f.as_posix() for f in files],
+                "total_depth_m": sc.axis.total_md_m, "parameter_starts": starts}
+    if "cosim" in sc.tables:
+        from torquedrag.cosim.schedule import load_cosim
+
+        spec = load_cosim(sc)
+        manifest.update(dt_s=spec.dt_s, stop_time_s=spec.stop_time_s)
+    return scen_dir, manifest, sc
+
+
+def stage(script: Path, scenario_stage: tuple[Path, dict, object], tmp: Path) -> tuple[list[Path], dict] | None:
+    """Resources of one FMU in ``tmp`` as its ``FMU_PACK`` asks; (project files, manifest), None to skip it."""
+    import torquedrag
+
+    pack = {"scenario": True, **read_literal(script, "FMU_PACK")}
+    unknown = set(pack) - {"scenario", "needs_table"}
+    if unknown:
+        raise BuildError(f"{script}: FMU_PACK has unknown keys {sorted(unknown)} (expected scenario, needs_table)")
+    scen_dir, scen_manifest, sc = scenario_stage
+    if pack.get("needs_table") and pack["needs_table"] not in sc.tables:
+        return None
+    tmp.mkdir(parents=True)
+    # always the whole package: FMUs hosted in one Python process share the torquedrag imported first
+    pkg = tmp / "torquedrag"
+    shutil.copytree(PACKAGE, pkg, ignore=_IGNORE)
+    manifest = {"torquedrag_version": torquedrag.__version__, "torquedrag_digest": torquedrag.package_digest()}
+    files = [pkg]
+    if pack["scenario"]:
+        shutil.copytree(scen_dir, tmp / "scenario")
+        files.append(tmp / "scenario")
+        manifest = {**scen_manifest, **manifest}
     (tmp / MANIFEST).write_text(json.dumps(manifest, indent=2) + "\n", encoding="utf-8")
-    return [tmp / "torquedrag", scen_dir, tmp / MANIFEST], manifest
+    return files + [tmp / MANIFEST], manifest
+
+
+def finish_model_description(fmu: Path, script: Path, manifest: dict) -> None:
+    """Replace pythonfmu's modelDescription.xml in ``fmu`` with the trusted one (torquedrag.fmi.modeldescription)."""
+    from torquedrag.fmi.modeldescription import ModelDescriptionError, rewrite
+
+    with zipfile.ZipFile(fmu) as z:
+        entries = {n: z.read(n) for n in z.namelist()}
+    try:
+        entries["modelDescription.xml"] = rewrite(entries["modelDescription.xml"],
+                                                  read_literal(script, "FMI_DECLARATIONS"), manifest)
+    except ModelDescriptionError as e:
+        raise BuildError(f"{script}: {e}") from None
+    with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as z:
+        for name, body in entries.items():
+            z.writestr(name, body)
 
 
 def build_options(script: Path) -> dict:
     """The script's module-level ``FMU_BUILD_OPTIONS = {...}`` literal (read with ast, not imported)."""
-    for node in ast.parse(script.read_text(encoding="utf-8")).body:
-        if isinstance(node, ast.Assign) and any(getattr(t, "id", "") == "FMU_BUILD_OPTIONS" for t in node.targets):
-            return dict(ast.literal_eval(node.value))
-    return {}
+    return read_literal(script, "FMU_BUILD_OPTIONS")
 
 
 def normalize(fmu: Path) -> str:
@@ -161,7 +231,8 @@ def build_all(scenario: Path = DEFAULT_SCENARIO, out: Path = DEFAULT_OUT, echo=p
     out.mkdir(parents=True, exist_ok=True)
     built = []
     with tempfile.TemporaryDirectory(prefix="torquedrag_fmu_") as tmpd:
-        project_files, manifest = stage(scenario, Path(tmpd))
+        scen = stage_scenario(scenario, Path(tmpd))
+        manifest = scen[1]
         echo(f"scenario {scenario} ('{manifest['scenario_name']}', TD {manifest['total_depth_m']:.2f} m), "
              f"packed as resources/{manifest['scenario_file']} with {', '.join(manifest['scenario_files'][1:]) or 'no files'}")
         for script_name, fmu_name, required in FMUS:
@@ -172,8 +243,15 @@ def build_all(scenario: Path = DEFAULT_SCENARIO, out: Path = DEFAULT_OUT, echo=p
                 echo(f"skip {fmu_name}: {script.relative_to(ROOT)} not found")
                 continue
             t0 = time.perf_counter()
+            staged = stage(script, scen, Path(tmpd) / fmu_name)
+            if staged is None:
+                echo(f"skip {fmu_name}: the scenario has no [{read_literal(script, 'FMU_PACK')['needs_table']}] table")
+                (out / fmu_name).unlink(missing_ok=True)   # no stale copy from another scenario
+                continue
+            project_files, fmu_manifest = staged
             fmu = Path(FmuBuilder.build_FMU(script, dest=out / fmu_name, project_files=project_files,
                                             **build_options(script)))
+            finish_model_description(fmu, script, fmu_manifest)
             guid = normalize(fmu)
             rows = describe(fmu)
             echo(f"built {fmu} ({fmu.stat().st_size / 1024:.0f} KiB, {time.perf_counter() - t0:.2f} s, "
@@ -183,7 +261,27 @@ def build_all(scenario: Path = DEFAULT_SCENARIO, out: Path = DEFAULT_OUT, echo=p
                 echo(f"  {r['causality']:<10} {r['variability']:<10} {r['type']:<8} {r['name']}{start}  "
                      f"-- {r['description']}")
             built.append(fmu)
-    return built
+    ssp = write_rig_ssp(scenario, out, built, echo)
+    return built + ([ssp] if ssp else [])
+
+
+def write_rig_ssp(scenario: Path, out: Path, built: list[Path], echo=print) -> Path | None:
+    """``out/TorqueDragRig.ssp`` when all four FMUs were built (the scenario has a [cosim] table), else None."""
+    from torquedrag.fmi.ssp import write_ssp
+    import torquedrag
+    from torquedrag.cosim.schedule import load_cosim
+
+    names = {p.name: p for p in built}
+    target = out / SSP_NAME
+    if not all(n in names for n in ("TorqueDrag.fmu", "Drawworks.fmu", "TopDrive.fmu", "Schedule.fmu")):
+        target.unlink(missing_ok=True)
+        return None
+    spec = load_cosim(torquedrag.load_scenario(scenario))
+    t0 = time.perf_counter()
+    write_ssp(target, names, spec)
+    echo(f"built {target} ({target.stat().st_size / 1024:.0f} KiB, {time.perf_counter() - t0:.2f} s): "
+         f"Schedule -> Drawworks, TopDrive <-> TorqueDrag, step {spec.dt_s:g} s, stop {spec.stop_time_s:g} s")
+    return target
 
 
 def main(argv=None) -> int:

@@ -4,11 +4,30 @@ from __future__ import annotations
 import math
 import traceback
 
-from pythonfmu import DefaultExperiment, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real
+from dataclasses import asdict
+
+from pythonfmu import Boolean, DefaultExperiment, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Real
 from pythonfmu.enums import Fmi2Status
 
 from torquedrag.errors import InputError
 from torquedrag.rig import drawworks as dw
+
+#: read by build_fmu.py (ast, no import): options of FmuBuilder.build_FMU
+FMU_BUILD_OPTIONS = {"canGetAndSetFMUstate": True, "canSerializeFMUstate": True}
+#: read by build_fmu.py: no scenario in resources/. The whole torquedrag package is packed all the same:
+#: FMUs in one Python process share the first torquedrag imported, which must have everything; importing
+#: torquedrag.rig does not import the solver, numpy or scipy (the package __init__ is lazy)
+FMU_PACK = {"scenario": False}
+#: read by build_fmu.py for the modelDescription (see fmu_src/torque_drag.py): outputs change only in
+#: exitInitializationMode/doStep (no direct feedthrough); ranges as DrawworksParams checks them
+FMI_DECLARATIONS = {
+    "dependencies": {"block_velocity": [], "block_position": [], "motor_force": [], "motor_power": [],
+                     "stalled": [], "brake_engaged": []},
+    "ranges": {"equivalent_mass_kg": {"min": 0.0}, "max_line_pull_N": {"min": 0.0}, "max_power_W": {"min": 0.0},
+               "max_speed_m_s": {"min": 0.0}, "kp_N_s_per_m": {"min": 0.0}, "ti_s": {"min": 0.0},
+               "block_weight_N": {"min": 0.0}, "hold_speed_m_s": {"min": 0.0},
+               "stall_fraction": {"min": 0.0, "max": 1.0}, "max_substep_s": {"min": 0.0}},
+}
 
 # (name, description ending with the unit): fixed parameters, mapped 1:1 onto DrawworksParams fields
 _PARAMETERS = (
@@ -46,8 +65,8 @@ class Drawworks(Fmi2Slave):
         self.block_position = 0.0
         self.motor_force = 0.0
         self.motor_power = 0.0
-        self.stalled = 0
-        self.brake_engaged = 1
+        self.stalled = False
+        self.brake_engaged = True
         self._params = None
         self._state = None
         self._failure = None
@@ -60,14 +79,16 @@ class Drawworks(Fmi2Slave):
                                     description="Commanded block velocity, positive up (pulling out of hole) [m/s]"))
         self.register_variable(Real("hookload", causality=Fmi2Causality.input,
                                     description="Load carried by the hook, acting down [N]"))
-        out = dict(causality=Fmi2Causality.output, initial=Fmi2Initial.exact)
-        flag = dict(out, variability=Fmi2Variability.discrete)     # Integer outputs must not be continuous
+        out = dict(causality=Fmi2Causality.output, initial=Fmi2Initial.calculated)
+        flag = dict(out, variability=Fmi2Variability.discrete)     # Boolean outputs must not be continuous
         self.register_variable(Real("block_velocity", description="Block velocity, positive up [m/s]", **out))
         self.register_variable(Real("block_position", description="Block position, positive up [m]", **out))
         self.register_variable(Real("motor_force", description="Drive force at the hook, positive up [N]", **out))
         self.register_variable(Real("motor_power", description="Drive power at the hook, >0 motoring [W]", **out))
-        self.register_variable(Integer("stalled", description="1 if the drive cannot follow the command [1]", **flag))
-        self.register_variable(Integer("brake_engaged", description="1 while the brake holds the block [1]", **flag))
+        self.register_variable(Boolean("stalled", description="True if the drive cannot follow the command [1]",
+                                       **flag))
+        self.register_variable(Boolean("brake_engaged", description="True while the brake holds the block [1]",
+                                       **flag))
 
     def exit_initialization_mode(self):
         try:
@@ -111,5 +132,21 @@ class Drawworks(Fmi2Slave):
         self.block_position = s.block_position_m
         self.motor_force = s.motor_force_N
         self.motor_power = s.motor_power_W
-        self.stalled = int(s.stalled)
-        self.brake_engaged = int(s.brake_engaged)
+        self.stalled = bool(s.stalled)
+        self.brake_engaged = bool(s.brake_engaged)
+
+    # FMU state: the variables plus the model state (JSON-serialisable for fmi2SerializeFMUstate)
+    def _get_fmu_state(self):
+        state = super()._get_fmu_state()
+        state["_model_state"] = None if self._state is None else asdict(self._state)
+        state["_model_params"] = None if self._params is None else asdict(self._params)
+        state["_failure"] = self._failure
+        return state
+
+    def _set_fmu_state(self, state):
+        state = dict(state)
+        model_state, params = state.pop("_model_state", None), state.pop("_model_params", None)
+        self._failure = state.pop("_failure", None)
+        super()._set_fmu_state(state)
+        self._state = None if model_state is None else dw.DrawworksState(**model_state)
+        self._params = None if params is None else dw.DrawworksParams(**params)

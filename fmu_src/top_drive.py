@@ -4,12 +4,29 @@ from __future__ import annotations
 import math
 import traceback
 
-from pythonfmu import DefaultExperiment, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real
+from dataclasses import asdict
+
+from pythonfmu import Boolean, DefaultExperiment, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Real
 from pythonfmu.enums import Fmi2Status
 
 from torquedrag.errors import InputError
 from torquedrag.rig import topdrive as td
 from torquedrag.units import RPM
+
+#: read by build_fmu.py (ast, no import): options of FmuBuilder.build_FMU
+FMU_BUILD_OPTIONS = {"canGetAndSetFMUstate": True, "canSerializeFMUstate": True}
+#: read by build_fmu.py: no scenario in resources/. The whole torquedrag package is packed all the same:
+#: FMUs in one Python process share the first torquedrag imported, which must have everything; importing
+#: torquedrag.rig does not import the solver, numpy or scipy (the package __init__ is lazy)
+FMU_PACK = {"scenario": False}
+#: read by build_fmu.py for the modelDescription (see fmu_src/torque_drag.py): outputs change only in
+#: exitInitializationMode/doStep (no direct feedthrough); ranges as TopDriveParams checks them
+FMI_DECLARATIONS = {
+    "dependencies": {"rpm": [], "motor_torque": [], "motor_power": [], "stalled": []},
+    "ranges": {"inertia_kgm2": {"min": 0.0}, "max_torque_Nm": {"min": 0.0}, "max_power_W": {"min": 0.0},
+               "kp_Nm_s_per_rad": {"min": 0.0}, "ti_s": {"min": 0.0}, "stall_fraction": {"min": 0.0, "max": 1.0},
+               "max_substep_s": {"min": 0.0}, "max_rpm": {"min": 0.0}},
+}
 
 # (name, description ending with the unit): fixed parameters, mapped 1:1 onto TopDriveParams fields
 _PARAMETERS = (
@@ -42,7 +59,7 @@ class TopDrive(Fmi2Slave):
         self.rpm = 0.0
         self.motor_torque = 0.0
         self.motor_power = 0.0
-        self.stalled = 0
+        self.stalled = False
         self._params = None
         self._state = None
         self._failure = None
@@ -50,17 +67,18 @@ class TopDrive(Fmi2Slave):
         fixed = dict(causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed)
         for name, text in _PARAMETERS:
             self.register_variable(Real(name, description=text, **fixed))
-        self.register_variable(Real("max_rpm", description="Commanded speed is clipped to +-this [1/min]", **fixed))
+        self.register_variable(Real("max_rpm", description="Commanded speed is clipped to +-this [rpm]", **fixed))
         self.register_variable(Real("rpm_command", causality=Fmi2Causality.input,
-                                    description="Commanded quill speed, positive forward [1/min]"))
+                                    description="Commanded quill speed, positive forward [rpm]"))
         self.register_variable(Real("surface_torque", causality=Fmi2Causality.input,
                                     description="Torque the string resists with, >= 0 for forward rotation [N.m]"))
-        out = dict(causality=Fmi2Causality.output, initial=Fmi2Initial.exact)
-        flag = dict(out, variability=Fmi2Variability.discrete)     # Integer outputs must not be continuous
-        self.register_variable(Real("rpm", description="Quill speed, positive forward [1/min]", **out))
+        out = dict(causality=Fmi2Causality.output, initial=Fmi2Initial.calculated)
+        flag = dict(out, variability=Fmi2Variability.discrete)     # Boolean outputs must not be continuous
+        self.register_variable(Real("rpm", description="Quill speed, positive forward [rpm]", **out))
         self.register_variable(Real("motor_torque", description="Motor torque at the quill [N.m]", **out))
         self.register_variable(Real("motor_power", description="Motor power at the quill, >0 motoring [W]", **out))
-        self.register_variable(Integer("stalled", description="1 if the load stops the commanded rotation [1]", **flag))
+        self.register_variable(Boolean("stalled", description="True if the load stops the commanded rotation [1]",
+                                       **flag))
 
     def exit_initialization_mode(self):
         try:
@@ -106,4 +124,20 @@ class TopDrive(Fmi2Slave):
         self.rpm = s.rpm
         self.motor_torque = s.motor_torque_Nm
         self.motor_power = s.motor_power_W
-        self.stalled = int(s.stalled)
+        self.stalled = bool(s.stalled)
+
+    # FMU state: the variables plus the model state (JSON-serialisable for fmi2SerializeFMUstate)
+    def _get_fmu_state(self):
+        state = super()._get_fmu_state()
+        state["_model_state"] = None if self._state is None else asdict(self._state)
+        state["_model_params"] = None if self._params is None else asdict(self._params)
+        state["_failure"] = self._failure
+        return state
+
+    def _set_fmu_state(self, state):
+        state = dict(state)
+        model_state, params = state.pop("_model_state", None), state.pop("_model_params", None)
+        self._failure = state.pop("_failure", None)
+        super()._set_fmu_state(state)
+        self._state = None if model_state is None else td.TopDriveState(**model_state)
+        self._params = None if params is None else td.TopDriveParams(**params)

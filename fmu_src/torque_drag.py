@@ -9,17 +9,40 @@ import json
 import traceback
 from pathlib import Path
 
-from pythonfmu import DefaultExperiment, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real, String
+from pythonfmu import (Boolean, DefaultExperiment, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer,
+                       Real, String)
 from pythonfmu.enums import Fmi2Status
 
 #: read by build_fmu.py (ast, no import): options of FmuBuilder.build_FMU
 FMU_BUILD_OPTIONS = {"canGetAndSetFMUstate": True, "canSerializeFMUstate": True}
 #: written by build_fmu.py next to the packed scenario
 MANIFEST = "fmu_manifest.json"
+#: read by build_fmu.py (ast, no import) for the modelDescription (torquedrag.fmi.modeldescription):
+#: - dependencies: output -> the inputs that change it without a doStep. The outputs are computed in
+#:   exitInitializationMode and doStep only (setting an input does not change an output until the next
+#:   step), so no output feeds an input through; an output not listed here depends on all inputs.
+#: - ranges: min/max the FMU enforces (a set value outside is refused); "manifest:KEY" = from the manifest.
+#: - enumerations: Integer variable -> [type name, [[item, value, description], ...]] (OPERATION_CODES).
+FMI_DECLARATIONS = {
+    "dependencies": {"hookload": [], "surface_torque": [], "bit_depth": [], "surface_axial_force": [],
+                     "max_contact_force": [], "lock_up": [], "operation": [], "lock_up_reason": []},
+    "ranges": {"friction_factor": {"min": 0.0, "max": 2.0}, "block_weight": {"min": 0.0},
+               "initial_bit_depth": {"min": 0.0, "max": "manifest:total_depth_m"}, "node_spacing": {"min": 0.0},
+               "friction_memory_speed": {"min": 0.0, "max": 1.0},
+               "axial_velocity": {"min": -10.0, "max": 10.0}, "rpm": {"min": -1000.0, "max": 1000.0}},
+    "enumerations": {"operation": ["Operation", [
+        ["static", 0, "static"], ["pulling_out", 1, "pulling out"], ["running_in", 2, "running in"],
+        ["rotating", 3, "rotating (no axial motion, e.g. off bottom)"],
+        ["rotating_pulling_out", 4, "rotating while pulling out"],
+        ["rotating_running_in", 5, "rotating while running in"]]]},
+}
+#: parameters whose start value is the packed scenario's (build_fmu.py writes them into the manifest);
+#: while a master has not set one, the FMU uses the value of the scenario it loads (scenario_file)
+_SCENARIO_PARAMETERS = ("node_spacing", "initial_bit_depth", "friction_factor", "block_weight", "model")
 
 _INPUTS = (
     ("axial_velocity", "Axial velocity of the string at surface, positive = pulling out of hole [m/s]"),
-    ("rpm", "Rotary speed of the string, positive = clockwise seen from above [1/min]"),
+    ("rpm", "Rotary speed of the string, positive = clockwise seen from above [rpm]"),
     ("weight_on_bit", "Weight on bit, compression at the bit (boundary load, any bit depth) [N]"),
     ("torque_on_bit", "Torque on bit, resisting the rotation (boundary load, any bit depth) [N.m]"),
 )
@@ -29,12 +52,16 @@ _REAL_OUTPUTS = (
     ("bit_depth", "Bit depth, measured depth from the rotary table [m]"),
     ("surface_axial_force", "Effective axial force in the string at surface, positive = tension [N]"),
     ("max_contact_force", "Largest wall contact force per length along the string [N/m]"),
+)
+_CALCULATED_PARAMETERS = (
     ("total_depth", "Total measured depth of the well (TD), the deepest bit depth [m]"),
 )
+_BOOL_OUTPUTS = (
+    ("lock_up", "True = lock-up: the surface would have to push, helical lock-up, or a rig limit is exceeded [1]"),
+)
 _INT_OUTPUTS = (
-    ("lock_up", "1 = lock-up: the surface would have to push, helical lock-up, or a rig limit is exceeded [1]"),
-    ("operation", "Motion the friction law sees: 0 static, 1 pulling out, 2 running in, 3 rotating, "
-                  "4 rotating while pulling out, 5 rotating while running in [1]"),
+    ("operation", "Motion the friction law sees (Enumeration Operation): 0 static, 1 pulling out, 2 running in, "
+                  "3 rotating, 4 rotating while pulling out, 5 rotating while running in [1]"),
 )
 
 
@@ -59,17 +86,22 @@ class TorqueDrag(Fmi2Slave):
         self.default_experiment = DefaultExperiment(start_time=0.0, stop_time=60.0, step_size=0.1)
         manifest = self._manifest()
         self.version = manifest.get("torquedrag_version", "unknown")
-        # parameters (start values = these attributes at build time); sentinels mean "the scenario's"
+        # parameters (start values = these attributes at build time): the packed scenario's values
+        starts = manifest.get("parameter_starts", {})
         self.scenario_file = manifest.get("scenario_file", "")
-        self.friction_factor = -1.0
-        self.block_weight = -1.0
-        self.initial_bit_depth = -1.0
-        self.node_spacing = 0.0
-        self.model = "scenario"
+        self.friction_factor = float(starts.get("friction_factor", 0.0))
+        self.block_weight = float(starts.get("block_weight", 0.0))
+        self.initial_bit_depth = float(starts.get("initial_bit_depth", 0.0))
+        self.node_spacing = float(starts.get("node_spacing", 0.0))
+        self.model = str(starts.get("model", "stiff"))
+        self.total_depth = float(starts.get("total_depth", 0.0))
+        self._given: set[str] = set()   # parameters a master has set (the others follow the scenario loaded)
         for name, _ in _INPUTS:
             setattr(self, name, 0.0)
         for name, _ in _REAL_OUTPUTS:
             setattr(self, name, 0.0)
+        for name, _ in _BOOL_OUTPUTS:
+            setattr(self, name, False)
         for name, _ in _INT_OUTPUTS:
             setattr(self, name, 0)
         self.lock_up_reason = ""
@@ -79,25 +111,36 @@ class TorqueDrag(Fmi2Slave):
 
         fixed = dict(causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed)
         tunable = dict(causality=Fmi2Causality.parameter, variability=Fmi2Variability.tunable)
+        given = self._setter   # records that the master set the parameter
         self.register_variable(String("scenario_file", description=(
             "Scenario TOML; relative paths are inside the FMU's resources (the packed scenario), "
             "a master may give an absolute path [1]"), **fixed))
-        self.register_variable(Real("node_spacing", description=(
-            "Solver node spacing along MD, independent of the step size; <= 0: the scenario's [model] [m]"), **fixed))
-        self.register_variable(Real("initial_bit_depth", description=(
-            "Bit depth at t = 0 in (0, TD]; < 0: the scenario's operation.bit_depth_m, else TD [m]"), **fixed))
-        self.register_variable(Real("friction_factor", description=(
-            "Replaces every friction factor of the hole, in [0, 2]; < 0: the scenario's [friction] [1]"), **tunable))
-        self.register_variable(Real("block_weight", description=(
-            "Travelling block and top drive weight added to the hook load; < 0: the scenario's [rig] [N]"), **tunable))
-        self.register_variable(String("model", description=(
-            "String model: 'stiff', 'soft', or 'scenario' for the scenario's [model].type [1]"), **tunable))
+        self.register_variable(Real("node_spacing", setter=given("node_spacing"), description=(
+            "Solver node spacing along MD (> 0), independent of the step size; start: the packed scenario's "
+            "[model]; unset: the loaded scenario's [m]"), **fixed))
+        self.register_variable(Real("initial_bit_depth", setter=given("initial_bit_depth"), description=(
+            "Bit depth at t = 0 in (0, TD]; start: the packed scenario's operation.bit_depth_m, else TD; "
+            "unset: the loaded scenario's [m]"), **fixed))
+        self.register_variable(Real("friction_factor", setter=given("friction_factor"), description=(
+            "Replaces every friction factor of the hole, in [0, 2]; start: the packed scenario's [friction] "
+            "(length-weighted mean if it has intervals); unset: the loaded scenario's friction [1]"), **tunable))
+        self.register_variable(Real("block_weight", setter=given("block_weight"), description=(
+            "Travelling block and top drive weight added to the hook load (>= 0); start: the packed "
+            "scenario's [rig]; unset: the loaded scenario's [N]"), **tunable))
+        self.register_variable(String("model", setter=given("model"), description=(
+            "String model, 'stiff' or 'soft'; start: the packed scenario's [model].type; unset: the loaded "
+            "scenario's [1]"), **tunable))
         for name, text in _INPUTS:
             self.register_variable(Real(name, description=text, causality=Fmi2Causality.input,
                                         variability=Fmi2Variability.continuous))
-        out = dict(causality=Fmi2Causality.output, initial=Fmi2Initial.exact)
+        out = dict(causality=Fmi2Causality.output, initial=Fmi2Initial.calculated)
         for name, text in _REAL_OUTPUTS:
             self.register_variable(Real(name, description=text, variability=Fmi2Variability.continuous, **out))
+        for name, text in _CALCULATED_PARAMETERS:
+            self.register_variable(Real(name, description=text, causality=Fmi2Causality.calculatedParameter,
+                                        variability=Fmi2Variability.fixed, initial=Fmi2Initial.calculated))
+        for name, text in _BOOL_OUTPUTS:
+            self.register_variable(Boolean(name, description=text, variability=Fmi2Variability.discrete, **out))
         for name, text in _INT_OUTPUTS:
             self.register_variable(Integer(name, description=text, variability=Fmi2Variability.discrete, **out))
         self.register_variable(String("lock_up_reason", description=(
@@ -109,6 +152,12 @@ class TorqueDrag(Fmi2Slave):
             "motion (0 = none) [m/s]"), **fixed))
 
     # ------------------------------------------------------------------ helpers (no physics)
+    def _setter(self, name: str):
+        def set_value(value, name=name):
+            setattr(self, name, value)
+            self._given.add(name)
+        return set_value
+
     def _manifest(self) -> dict:
         try:
             return json.loads((Path(self.resources) / MANIFEST).read_text(encoding="utf-8"))
@@ -123,16 +172,29 @@ class TorqueDrag(Fmi2Slave):
             p = Path(self.resources) / p
         return p
 
+    def _given_value(self, name: str, cast):
+        """The parameter's value if a master set it, else None (the loaded scenario's)."""
+        return cast(getattr(self, name)) if name in self._given else None
+
     def _tunables(self) -> tuple:
-        return (float(self.friction_factor), float(self.block_weight), str(self.model))
+        return (self._given_value("friction_factor", float), self._given_value("block_weight", float),
+                self._given_value("model", str))
 
     def _params(self):
         from torquedrag.cosim.stepper import StepperParams
 
         mu, bw, model = self._tunables()
-        return StepperParams(friction_factor=None if mu < 0 else mu, block_weight_N=None if bw < 0 else bw,
-                             model=None if model == "scenario" else model,
+        return StepperParams(friction_factor=mu, block_weight_N=bw, model=model,
                              friction_memory_m_per_s=float(self.friction_memory_speed))
+
+    def _show_scenario_values(self) -> None:
+        """Parameters nobody set take the loaded scenario's values, so a master reads what is used."""
+        from torquedrag.fmi import parameter_starts
+
+        values = parameter_starts(self._stepper)
+        for name in _SCENARIO_PARAMETERS:
+            if name not in self._given:
+                setattr(self, name, values[name])
 
     def _publish(self, o) -> None:
         self.hookload = o.hookload_N
@@ -141,7 +203,7 @@ class TorqueDrag(Fmi2Slave):
         self.surface_axial_force = o.surface_axial_force_N
         self.max_contact_force = o.max_contact_force_N_per_m
         self.operation = int(o.operation_code)
-        lock = 1 if o.lock_up else 0
+        lock = bool(o.lock_up)
         if lock and not self.lock_up:
             self.log(f"{self.instance_name}: lock-up at bit depth {o.bit_depth_m:.2f} m: {o.lock_up_reason}",
                      Fmi2Status.warning)
@@ -160,13 +222,13 @@ class TorqueDrag(Fmi2Slave):
 
             path = self._scenario_path()
             sc = torquedrag.load_scenario(path)
-            ds = float(self.node_spacing)
-            L0 = float(self.initial_bit_depth)
-            st = StringStepper.from_scenario(sc, ds_m=ds if ds > 0 else None, bit_depth_m=None if L0 < 0 else L0)
+            st = StringStepper.from_scenario(sc, ds_m=self._given_value("node_spacing", float),
+                                             bit_depth_m=self._given_value("initial_bit_depth", float))
             st.set_params(self._params())
             self._applied = self._tunables()
             self._stepper = st
             self.total_depth = st.total_depth_m
+            self._show_scenario_values()
             self.bit_depth = st.bit_depth_m
             try:
                 self._publish(st.outputs(*self._inputs()))
@@ -228,6 +290,7 @@ class TorqueDrag(Fmi2Slave):
         mem = None if self._stepper is None else self._stepper.friction_memory
         state["_friction_memory"] = None if mem is None else list(mem)
         state["_applied"] = None if self._applied is None else list(self._applied)
+        state["_given"] = sorted(self._given)
         return state
 
     def _set_fmu_state(self, state):
@@ -235,7 +298,10 @@ class TorqueDrag(Fmi2Slave):
         depth = state.pop("_bit_depth_m", None)
         applied = state.pop("_applied", None)
         memory = state.pop("_friction_memory", None)
+        given = state.pop("_given", None)
         super()._set_fmu_state(state)
+        if given is not None:   # the setters above marked every parameter as given
+            self._given = set(given)
         if self._stepper is not None and depth is not None:
             self._stepper.set_bit_depth(depth)
             self._stepper.set_friction_memory(memory)

@@ -20,7 +20,8 @@ import numpy as np
 
 MARKER = "FMU_PROBE_RESULT "
 OUTPUTS = ("hookload", "surface_torque", "bit_depth", "surface_axial_force", "max_contact_force", "total_depth")
-INT_OUTPUTS = ("lock_up", "operation")
+INT_OUTPUTS = ("operation",)   # an Enumeration, read with fmi2GetInteger
+BOOL_OUTPUTS = ("lock_up",)
 
 
 def _torquedrag_origin() -> str | None:
@@ -51,12 +52,12 @@ def cmd_fmpy(fmu: str, spec: dict) -> dict:
         t0 = time.perf_counter()
         res = simulate_fmu(d, start_time=0.0, stop_time=spec["stop"], output_interval=spec["dt"],
                            input=_input_table(spec), start_values=spec.get("start", {}),
-                           output=list(OUTPUTS + INT_OUTPUTS), debug_logging=True,
+                           output=list(OUTPUTS + INT_OUTPUTS + BOOL_OUTPUTS), debug_logging=True,
                            logger=lambda env, inst, status, cat, msg: logs.append((int(status), msg.decode())))
         wall = time.perf_counter() - t0
     finally:
         shutil.rmtree(d, ignore_errors=True)
-    out = {k: [float(x) for x in res[k]] for k in ("time",) + OUTPUTS + INT_OUTPUTS}
+    out = {k: [float(x) for x in res[k]] for k in ("time",) + OUTPUTS + INT_OUTPUTS + BOOL_OUTPUTS}
     out.update(wall_s=wall, logs=logs, torquedrag=_torquedrag_origin())
     return out
 
@@ -87,8 +88,8 @@ def cmd_libcosim(fmu: str, spec: dict) -> dict:
     obs = CosimObserver.create_last_value()
     ex.add_observer(obs)
     reals = [vr[k][0] for k in OUTPUTS]
-    ints = [vr[k][0] for k in INT_OUTPUTS]
-    out = {k: [] for k in ("time",) + OUTPUTS + INT_OUTPUTS}
+    bools = [vr[k][0] for k in BOOL_OUTPUTS]   # libcosim 0.10 ignores Enumeration variables (operation)
+    out = {k: [] for k in ("time",) + OUTPUTS + BOOL_OUTPUTS}
     t0 = time.perf_counter()
     for i in range(1, n + 1):
         if not ex.step(1):
@@ -97,7 +98,7 @@ def cmd_libcosim(fmu: str, spec: dict) -> dict:
         out["time"].append(i * dt_ns * 1e-9)
         for k, v in zip(OUTPUTS, obs.last_real_values(idx, reals)):
             out[k].append(float(v))
-        for k, v in zip(INT_OUTPUTS, obs.last_integer_values(idx, ints)):
+        for k, v in zip(BOOL_OUTPUTS, obs.last_boolean_values(idx, bools)):
             out[k].append(float(v))
     out.update(ok=bool(ok), wall_s=time.perf_counter() - t0, torquedrag=_torquedrag_origin(),
                string_model=[x.decode() for x in obs.last_string_values(idx, [vr["model"][0]])])
@@ -139,7 +140,9 @@ class _Instance:
     def outputs(self) -> dict:
         vals = self.f.getReal([self.vr[k] for k in OUTPUTS])
         ints = self.f.getInteger([self.vr[k] for k in INT_OUTPUTS])
-        return {**dict(zip(OUTPUTS, map(float, vals))), **dict(zip(INT_OUTPUTS, map(int, ints)))}
+        bools = self.f.getBoolean([self.vr[k] for k in BOOL_OUTPUTS])
+        return {**dict(zip(OUTPUTS, map(float, vals))), **dict(zip(INT_OUTPUTS, map(int, ints))),
+                **dict(zip(BOOL_OUTPUTS, map(int, bools)))}
 
     def step(self, t, dt) -> int:
         """doStep; returns the FMI status (0 ok, 2 discard, ...)."""

@@ -339,13 +339,13 @@ def test_libcosim_gives_the_same_outputs_as_fmpy(built, fmpy_trip):
     pytest.importorskip("libcosimpy")
     spec = {"inputs": {"axial_velocity": A_NU2, "rpm": 60.0}, "dt": 0.1, "stop": 30.0}
     lc = probe("libcosim", built["fmu"], spec)
-    assert lc["ok"] and len(lc["time"]) == 300 and lc["string_model"] == ["scenario"]
+    assert lc["ok"] and len(lc["time"]) == 300 and lc["string_model"] == ["stiff"]   # the packed scenario's
     for i, t in enumerate(lc["time"]):                      # libcosim: t = 0.1 ... 30 (after each step)
         j = i + 1
         assert abs(fmpy_trip["time"][j] - t) < 1e-9
         for k in ("hookload", "surface_torque", "bit_depth", "surface_axial_force", "max_contact_force"):
             assert _rel(lc[k][i], fmpy_trip[k][j]) < 1e-9, (k, t)
-        assert lc["operation"][i] == fmpy_trip["operation"][j] and lc["lock_up"][i] == fmpy_trip["lock_up"][j]
+        assert lc["lock_up"][i] == fmpy_trip["lock_up"][j]   # (libcosim 0.10 ignores the Enumeration operation)
 
 
 @pytest.mark.integration

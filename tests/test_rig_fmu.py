@@ -1,8 +1,8 @@
 """Integration tests of the rig FMUs (fmu_src/drawworks.py, fmu_src/top_drive.py).
 
-The FMUs are built here, but every FMU is loaded and run in a subprocess: in the building process
-the already-imported source module would run instead of the FMU's copy. Expected values are the
-closed forms of tests/test_rig.py (line-pull / torque-limited ramps, power-limited speed P/W).
+The FMUs are built once per session by build_fmu.py in a subprocess (conftest.built_fmus), and every
+FMU is loaded and run in a subprocess. Expected values are the closed forms of tests/test_rig.py
+(line-pull / torque-limited ramps, power-limited speed P/W).
 """
 from __future__ import annotations
 
@@ -95,12 +95,8 @@ def at(result: dict, name: str, t: float) -> float:
 
 
 @pytest.fixture(scope="module")
-def fmus(tmp_path_factory):
-    from pythonfmu.builder import FmuBuilder
-
-    dest = tmp_path_factory.mktemp("rig_fmus")
-    return {name: Path(FmuBuilder.build_FMU(FMU_SRC / script, dest=dest, project_files=[PACKAGE]))
-            for name, script in (("Drawworks", "drawworks.py"), ("TopDrive", "top_drive.py"))}
+def fmus(fmu_dir):
+    return {name: Path(fmu_dir) / f"{name}.fmu" for name in ("Drawworks", "TopDrive")}
 
 
 EXPECTED = {
@@ -131,7 +127,7 @@ def test_model_description(fmus, name):
         if v.causality == "parameter":
             assert v.variability == "fixed"
         if v.causality == "output":
-            assert v.initial == "exact"
+            assert v.initial == "calculated"
     assert by_causality["input"] == EXPECTED[name]["input"]
     assert by_causality["output"] == EXPECTED[name]["output"]
 
@@ -204,3 +200,100 @@ def test_invalid_parameter_is_logged_and_steps_are_discarded(fmus, name, paramet
     assert any(l.startswith("[ERROR]") and "initialisation failed" in l and parameter in l for l in lines)
     assert [l for l in lines if l.startswith(("STEP", "SURVIVED"))] == [
         "STEP STATUS 2", "STEP STATUS 2", "STEP STATUS 2", "SURVIVED"]
+
+
+STATE = r"""
+import json, sys
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+fmu, spec = sys.argv[1], json.loads(sys.argv[2])
+d = extract(fmu)
+md = read_model_description(d)
+vars = {v.name: v for v in md.modelVariables}
+outs = [v for v in md.modelVariables if v.causality == "output" and v.type != "String"]
+f = FMU2Slave(guid=md.guid, unzipDirectory=d, modelIdentifier=md.coSimulation.modelIdentifier, instanceName="state")
+f.instantiate()
+f.setupExperiment(startTime=0.0)
+f.enterInitializationMode()
+f.setReal([vars[k].valueReference for k in spec["inputs"]], list(spec["inputs"].values()))
+f.exitInitializationMode()
+get = {"Real": f.getReal, "Integer": f.getInteger, "Enumeration": f.getInteger, "Boolean": f.getBoolean}
+
+def outputs():
+    return {v.name: float(get[v.type]([v.valueReference])[0]) for v in outs}
+
+def run(t, n):
+    rows = []
+    for k in range(n):
+        f.doStep(t + 0.1 * k, 0.1)
+        rows.append(outputs())
+    return rows
+
+run(0.0, spec["warmup"])
+t1 = 0.1 * spec["warmup"]
+saved = outputs()
+state = f.getFMUstate()
+blob = f.serializeFMUstate(state)
+run1 = run(t1, spec["steps"])
+f.setFMUstate(state)
+restored = outputs()
+run2 = run(t1, spec["steps"])
+f.setFMUstate(f.deSerializeFMUstate(blob))
+run3 = run(t1, spec["steps"])
+print(json.dumps({"saved": saved, "restored": restored, "run1": run1, "run2": run2, "run3": run3,
+                  "can": md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate}), flush=True)
+import os; os._exit(0)  # skip finalisation: pythonfmu 0.7 can corrupt the heap there (PythonFMU#228)
+"""
+
+
+def state_round_trip(fmu: Path, inputs: dict, warmup: int = 20, steps: int = 30) -> dict:
+    proc = run_python(STATE, str(fmu), json.dumps({"inputs": inputs, "warmup": warmup, "steps": steps}))
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+@pytest.mark.parametrize("name,inputs", [("Drawworks", {"velocity_command": 0.5, "hookload": 1.5e6}),
+                                         ("TopDrive", {"rpm_command": 90.0, "surface_torque": 20e3})])
+def test_fmu_state_round_trip(fmus, name, inputs):
+    # get state, step, set state, step again -> identical outputs (also through serialize/deserialize)
+    r = state_round_trip(fmus[name], inputs)
+    assert r["can"]
+    assert r["restored"] == r["saved"]
+    assert r["run2"] == r["run1"] and r["run3"] == r["run1"]
+    moving = "block_position" if name == "Drawworks" else "rpm"
+    assert r["run1"][-1][moving] != r["saved"][moving]     # the state did change during the run
+
+
+NO_SCIPY = r"""
+import importlib.abc, json, sys
+
+class Block(importlib.abc.MetaPathFinder):
+    def find_spec(self, name, path=None, target=None):
+        if name == "scipy" or name.startswith("scipy."):
+            raise ImportError(f"blocked by the test: {name}")
+        return None
+
+sys.meta_path.insert(0, Block())
+from fmpy import simulate_fmu
+fmu, inp = sys.argv[1], sys.argv[2]
+res = simulate_fmu(fmu, stop_time=1.0, output_interval=0.1, start_values={inp: 1.0})
+print(json.dumps({"scipy": "scipy" in sys.modules,
+                  "torquedrag": [m for m in sorted(sys.modules) if m.startswith("torquedrag")],
+                  "n": len(res)}), flush=True)
+import os; os._exit(0)
+"""
+
+
+@pytest.mark.parametrize("name,inp", [("Drawworks", "velocity_command"), ("TopDrive", "rpm_command")])
+def test_rig_fmus_run_without_scipy_and_carry_no_scenario(fmus, name, inp):
+    import zipfile
+
+    env_free = run_python(NO_SCIPY, str(fmus[name]), inp)
+    assert env_free.returncode == 0, env_free.stdout + env_free.stderr
+    r = json.loads(env_free.stdout.strip().splitlines()[-1])
+    assert r["n"] == 11 and not r["scipy"]
+    assert "torquedrag.rig" in r["torquedrag"] and "torquedrag.solver" not in r["torquedrag"]
+    names = zipfile.ZipFile(fmus[name]).namelist()
+    assert not any(n.startswith("resources/scenario/") for n in names)
+    manifest = json.loads(zipfile.ZipFile(fmus[name]).read("resources/fmu_manifest.json"))
+    assert "scenario_file" not in manifest

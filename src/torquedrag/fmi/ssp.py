@@ -133,7 +133,9 @@ def system_structure(fmus: Mapping[str, Path], spec, name: str = "TorqueDragRig"
 
 def write_ssp(target: Path, fmus_by_file: Mapping[str, Path], spec) -> Path:
     """Write ``target`` (.ssp zip): SystemStructure.ssd and the four FMUs under resources/."""
-    fmus = {el: Path(fmus_by_file[f"{el}.fmu"]) for el in (SCHEDULE, DRAWWORKS, TOP_DRIVE, TORQUE_DRAG)}
+    # TorqueDrag first: a tool that must cut the string <-> rig loop to initialise (fmucontainer cuts it
+    # before the first element of the loop) initialises TorqueDrag with the rig at rest, as the master does
+    fmus = {el: Path(fmus_by_file[f"{el}.fmu"]) for el in (TORQUE_DRAG, DRAWWORKS, TOP_DRIVE, SCHEDULE)}
     ssd = system_structure(fmus, spec)
     tmp = Path(target).with_suffix(".ssp.tmp")
     with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:

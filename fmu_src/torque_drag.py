@@ -6,6 +6,7 @@ a scenario packed into ``resources/``.  Variables and behaviour: docs/fmu.md.
 from __future__ import annotations
 
 import json
+import math
 import traceback
 from pathlib import Path
 
@@ -88,6 +89,7 @@ class TorqueDrag(Fmi2Slave):
         self.version = manifest.get("torquedrag_version", "unknown")
         # parameters (start values = these attributes at build time): the packed scenario's values
         starts = manifest.get("parameter_starts", {})
+        self._starts = {name: starts[name] for name in _SCENARIO_PARAMETERS if name in starts}
         self.scenario_file = manifest.get("scenario_file", "")
         self.friction_factor = float(starts.get("friction_factor", 0.0))
         self.block_weight = float(starts.get("block_weight", 0.0))
@@ -173,8 +175,16 @@ class TorqueDrag(Fmi2Slave):
         return p
 
     def _given_value(self, name: str, cast):
-        """The parameter's value if a master set it, else None (the loaded scenario's)."""
-        return cast(getattr(self, name)) if name in self._given else None
+        """The parameter's value if a master set it to other than its start value, else None (the loaded
+        scenario's): setting a start value changes nothing, as FMI expects (and a friction profile with
+        intervals, whose start is its mean, stays a profile)."""
+        if name not in self._given:
+            return None
+        value, start = cast(getattr(self, name)), self._starts.get(name)
+        if start is not None and (value == start or (isinstance(value, float) and
+                                                     math.isclose(value, float(start), rel_tol=1e-14))):
+            return None
+        return value
 
     def _tunables(self) -> tuple:
         return (self._given_value("friction_factor", float), self._given_value("block_weight", float),

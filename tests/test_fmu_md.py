@@ -298,3 +298,63 @@ def test_unset_parameters_take_the_loaded_scenarios_values(built_fmus, tmp_path)
     ref = td.solve(td.load_scenario(scen), operation="trip_out", axial_velocity_m_per_s=0.5, rpm=0.0,
                    bit_depth_m=1200.0, profiles=False)
     assert got["hookload"] == pytest.approx(ref.hookload_N, rel=1e-12)
+
+
+SET_AND_RUN = r"""
+import json, sys
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+fmu, values = sys.argv[1], json.loads(sys.argv[2])
+d = extract(fmu)
+md = read_model_description(d)
+vr = {v.name: v for v in md.modelVariables}
+out = {}
+for case, params in values.items():
+    f = FMU2Slave(guid=md.guid, unzipDirectory=d, modelIdentifier=md.coSimulation.modelIdentifier, instanceName=case)
+    f.instantiate()
+    f.setupExperiment(startTime=0.0)
+    for k, v in params.items():
+        f.setReal([vr[k].valueReference], [v])
+    f.enterInitializationMode()
+    f.setReal([vr["axial_velocity"].valueReference], [0.3])
+    f.exitInitializationMode()
+    out[case] = f.getReal([vr["hookload"].valueReference, vr["friction_factor"].valueReference])
+    f.terminate()
+    f.freeInstance()
+print(json.dumps(out), flush=True)
+import os; os._exit(0)  # skip finalisation: pythonfmu 0.7 can corrupt the heap there (PythonFMU#228)
+"""
+
+
+@pytest.mark.integration
+def test_setting_the_start_values_changes_nothing_even_with_friction_intervals(tmp_path):
+    # land_well.toml: mu 0.20 cased to 1500 m, 0.30 below; the friction_factor start is the mean. A tool that
+    # sets every parameter to its start value (allowed by FMI) must get the scenario, not a uniform mean
+    import torquedrag as td
+
+    out = tmp_path / "fmu"
+    scen = ROOT / "scenarios" / "real" / "land_well.toml"
+    r = subprocess.run([sys.executable, str(ROOT / "build_fmu.py"), "--scenario", str(scen), "--out", str(out)],
+                       cwd=ROOT, env=dict(os.environ, PYTHONPATH=str(SRC)), capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    fmu = out / "TorqueDrag.fmu"
+    assert not (out / "Schedule.fmu").exists() and not (out / "TorqueDragRig.ssp").exists()   # no [cosim] table
+    vs = _vars(_md(fmu))
+    starts = {k: float(vs[k][2].get("start")) for k in ("friction_factor", "block_weight", "initial_bit_depth",
+                                                        "node_spacing")}
+    sc = td.load_scenario(scen)
+    tdm = sc.axis.total_md_m
+    assert starts["friction_factor"] == pytest.approx((0.2 * 1500.0 + 0.3 * (tdm - 1500.0)) / tdm, rel=1e-12)
+    cases = {"unset": {}, "starts": starts, "mu": {"friction_factor": 0.3}}
+    p = subprocess.run([sys.executable, "-c", SET_AND_RUN, str(fmu), json.dumps(cases)], capture_output=True,
+                       text=True, timeout=300, env=dict(os.environ, PYTHONPATH=str(SRC)))
+    assert p.returncode == 0, p.stdout + p.stderr
+    got = json.loads(p.stdout.strip().splitlines()[-1])
+    bit = sc.operation.bit_depth_m or tdm
+    ref = td.solve(sc, operation="trip_out", axial_velocity_m_per_s=0.3, rpm=0.0, bit_depth_m=bit, profiles=False)
+    uniform = td.solve(sc, operation="trip_out", axial_velocity_m_per_s=0.3, rpm=0.0, bit_depth_m=bit,
+                       friction=0.3, profiles=False)
+    assert got["unset"][0] == pytest.approx(ref.hookload_N, rel=1e-12)
+    assert got["starts"][0] == got["unset"][0]                          # the intervals are kept
+    assert got["mu"][0] == pytest.approx(uniform.hookload_N, rel=1e-12) and got["mu"][1] == 0.3
+    assert abs(got["mu"][0] - got["unset"][0]) > 1e3                    # 0.3 everywhere pulls harder

@@ -627,7 +627,10 @@ def run_cosim(scenario: Scenario, spec: CosimSpec | None = None, *, fmu_dir=None
             f.call("exitInitializationMode", t0, f.slave.exitInitializationMode)
             f.initialized = True
         params = {role: MappingProxyType(f.parameters()) for role, f in fmus.items()}
-        profiles = _ProfileModel(scenario, params[TORQUE_DRAG]) if getattr(obs, "wants_profiles", False) else None
+        # the FMU reads back a friction_factor also when nobody set it (the scenario's, or the mean of a
+        # profile with intervals): the profiles replace the scenario's friction only when it was overridden
+        td_params = {**params[TORQUE_DRAG], "friction_factor": spec.torque_drag.get("friction_factor", -1.0)}
+        profiles = _ProfileModel(scenario, td_params) if getattr(obs, "wants_profiles", False) else None
         envelope = profiles.envelope(out_td["bit_depth"], spec) if profiles is not None else None
         names = tuple(["schedule_step"] + [c[0] for c in COMMANDS] + [s[0] for s in series])
         obs.start(CosimInfo(scenario=scenario, spec=spec, start_time_s=t0, end_time_s=t_end,

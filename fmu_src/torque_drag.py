@@ -1,4 +1,4 @@
-"""FMI 2.0 co-simulation adapter of torquedrag's string stepper (torquedrag.cosim.stepper); no physics here.
+"""FMI 2.0 co-simulation adapter of torquedrag's string stepper (torquedrag.dynamics.stepper); no physics here.
 
 Built by ``python build_fmu.py`` into ``build/fmu/TorqueDrag.fmu`` with the ``torquedrag`` package and
 a scenario packed into ``resources/``.  Variables and behaviour: docs/fmu.md.
@@ -37,6 +37,43 @@ _INT_OUTPUTS = (
                   "4 rotating while pulling out, 5 rotating while running in [1]"),
 )
 
+
+# ====================================================================================================
+# String in time (issue 13): parameters and outputs of the elastic string (torquedrag.dynamics.elastic).
+# Registered after every variable above, so the value references above do not change.
+# name -> (type, start, description); Real parameters are fixed (set before initialisation).
+_DYN_PARAMETERS = (
+    ("string_dynamics", "String", "elastic",
+     "String model in time: 'elastic' (axial stretch and torsional wind-up, static/kinetic wall friction, "
+     "bit on or off bottom) or 'quasi_static' (the T&D solve at each step) [1]"),
+    ("elements", "Integer", 50, "Elastic string: number of elements along the string in hole, 4..2000 [1]"),
+    ("static_friction_ratio", "Real", 1.0,
+     "Elastic string: static / kinetic wall friction factor, >= 1 (1 = Coulomb) [1]"),
+    ("stribeck_velocity", "Real", 0.0,
+     "Elastic string: slip speed over which friction decays from static to kinetic (0 = a jump) [m/s]"),
+    ("first_mode_damping", "Real", 0.05,
+     "Elastic string: Kelvin-Voigt damping ratio of the first axial and torsional modes [1]"),
+    ("rock_specific_energy", "Real", 100e6,
+     "Bit-rock law (Detournay & Defourny 1992): intrinsic specific energy of the rock [Pa]"),
+    ("bit_cutting_ratio", "Real", 0.8, "Bit-rock law: zeta, TOB = WOB a / (2 zeta) [1]"),
+    ("bit_radius", "Real", -1.0, "Bit radius a; < 0: half the hole diameter [m]"),
+    ("stick_slip_window", "Real", 10.0, "Window of the stick-slip severity output [s]"),
+)
+_DYN_REAL_OUTPUTS = (
+    ("bit_rpm", "Rotary speed of the bit [rpm]"),
+    ("bit_velocity", "Axial velocity of the bit, positive = downhole [m/s]"),
+    ("string_stretch", "Elastic elongation of the string in hole, sum of F ds / EA (bit depth minus block travel) [m]"),
+    ("string_twist", "Torsional wind-up of the string in hole, sum of M ds / GJ [rad]"),
+    ("stick_slip_severity", "Stick-slip severity, (max - min) / mean bit rpm over stick_slip_window [1]"),
+    ("wob", "Weight on bit from the rock (on bottom) plus the weight_on_bit input [N]"),
+    ("tob", "Torque on bit from the rock (on bottom) plus the torque_on_bit input [N.m]"),
+    ("hole_depth", "Hole depth: TD, deepened by drilling [m]"),
+    ("rop", "Rate of penetration [m/s]"),
+)
+_DYN_INT_OUTPUTS = (
+    ("on_bottom", "1 = the bit is on the hole bottom (tagged bottom, drilling), 0 = off bottom [1]"),
+)
+# ====================================================================================================
 
 #: torquedrag field names (in InputError messages) -> the FMU variable they come from
 _FMU_NAMES = {"axial_velocity_m_per_s": "axial_velocity", "rpm": "rpm", "weight_on_bit_N": "weight_on_bit",
@@ -107,6 +144,51 @@ class TorqueDrag(Fmi2Slave):
         self.register_variable(Real("friction_memory_speed", description=(
             "Static-friction memory: below this slip speed the string keeps the friction of its last "
             "motion (0 = none) [m/s]"), **fixed))
+        self._register_dynamics()
+
+    # ------------------------------------------------------------------ string in time (issue 13), no physics
+    def _register_dynamics(self) -> None:
+        """Register the parameters and outputs of the string in time (after all other variables)."""
+        from pythonfmu import Integer as _Int, String as _Str
+
+        kinds = {"Real": Real, "Integer": _Int, "String": _Str}
+        for name, typ, start, text in _DYN_PARAMETERS:
+            setattr(self, name, start)
+            self.register_variable(kinds[typ](name, description=text, causality=Fmi2Causality.parameter,
+                                              variability=Fmi2Variability.fixed))
+        out = dict(causality=Fmi2Causality.output, initial=Fmi2Initial.exact)
+        for name, text in _DYN_REAL_OUTPUTS:
+            setattr(self, name, 0.0)
+            self.register_variable(Real(name, description=text, variability=Fmi2Variability.continuous, **out))
+        for name, text in _DYN_INT_OUTPUTS:
+            setattr(self, name, 0)
+            self.register_variable(Integer(name, description=text, variability=Fmi2Variability.discrete, **out))
+
+    def _make_string(self, sc, ds, L0):
+        """The library string model selected by string_dynamics (torquedrag.dynamics.make_string)."""
+        from torquedrag.dynamics import ElasticParams, make_string
+
+        br = float(self.bit_radius)
+        ep = ElasticParams(elements=int(self.elements), static_friction_ratio=float(self.static_friction_ratio),
+                           stribeck_velocity_m_per_s=float(self.stribeck_velocity),
+                           first_mode_damping=float(self.first_mode_damping),
+                           rock_specific_energy_Pa=float(self.rock_specific_energy),
+                           bit_cutting_ratio=float(self.bit_cutting_ratio), bit_radius_m=None if br < 0 else br,
+                           stick_slip_window_s=float(self.stick_slip_window))
+        return make_string(sc, dynamics=str(self.string_dynamics), ds_m=ds, bit_depth_m=L0, params=self._params(),
+                           elastic=ep)
+
+    def _publish_dynamics(self, o) -> None:
+        self.bit_rpm = o.bit_rpm
+        self.bit_velocity = o.bit_velocity_m_per_s
+        self.string_stretch = o.stretch_m
+        self.string_twist = o.twist_turns * 6.283185307179586
+        self.stick_slip_severity = o.stick_slip_severity
+        self.wob = o.weight_on_bit_N
+        self.tob = o.torque_on_bit_Nm
+        self.hole_depth = o.hole_depth_m
+        self.rop = o.rop_m_per_s
+        self.on_bottom = 1 if o.on_bottom else 0
 
     # ------------------------------------------------------------------ helpers (no physics)
     def _manifest(self) -> dict:
@@ -127,7 +209,7 @@ class TorqueDrag(Fmi2Slave):
         return (float(self.friction_factor), float(self.block_weight), str(self.model))
 
     def _params(self):
-        from torquedrag.cosim.stepper import StepperParams
+        from torquedrag.dynamics.stepper import StepperParams
 
         mu, bw, model = self._tunables()
         return StepperParams(friction_factor=None if mu < 0 else mu, block_weight_N=None if bw < 0 else bw,
@@ -147,6 +229,7 @@ class TorqueDrag(Fmi2Slave):
                      Fmi2Status.warning)
         self.lock_up = lock
         self.lock_up_reason = o.lock_up_reason
+        self._publish_dynamics(o)
 
     def _inputs(self) -> tuple:
         return (self.axial_velocity, self.rpm, self.weight_on_bit, self.torque_on_bit)
@@ -156,14 +239,11 @@ class TorqueDrag(Fmi2Slave):
         """Load and prepare the scenario once; outputs for the inputs set so far (valid at t = start)."""
         try:
             import torquedrag
-            from torquedrag.cosim.stepper import StringStepper
-
             path = self._scenario_path()
             sc = torquedrag.load_scenario(path)
             ds = float(self.node_spacing)
             L0 = float(self.initial_bit_depth)
-            st = StringStepper.from_scenario(sc, ds_m=ds if ds > 0 else None, bit_depth_m=None if L0 < 0 else L0)
-            st.set_params(self._params())
+            st = self._make_string(sc, ds if ds > 0 else None, None if L0 < 0 else L0)
             self._applied = self._tunables()
             self._stepper = st
             self.total_depth = st.total_depth_m
@@ -189,6 +269,7 @@ class TorqueDrag(Fmi2Slave):
                          "(the host imported torquedrag first); rebuild the FMU with python build_fmu.py so that "
                          "both are the same", Fmi2Status.warning)
             self.log(f"{self.instance_name}: scenario '{sc.name}' from {path}, {st.model} model, "
+                     f"{self.string_dynamics} string ({getattr(st, 'elements', 0) or 'rigid'} elements), "
                      f"{len(st.prepared.grid.tz)} nodes (ds {st.node_spacing_m:.3f} m), bit at {st.bit_depth_m:.2f} m "
                      f"of TD {st.total_depth_m:.2f} m; torquedrag {torquedrag.__version__} from "
                      f"{Path(torquedrag.__file__).parent}, "
@@ -228,6 +309,7 @@ class TorqueDrag(Fmi2Slave):
         mem = None if self._stepper is None else self._stepper.friction_memory
         state["_friction_memory"] = None if mem is None else list(mem)
         state["_applied"] = None if self._applied is None else list(self._applied)
+        state["_dynamics"] = getattr(self._stepper, "state", None) if self._stepper is not None else None
         return state
 
     def _set_fmu_state(self, state):
@@ -235,8 +317,13 @@ class TorqueDrag(Fmi2Slave):
         depth = state.pop("_bit_depth_m", None)
         applied = state.pop("_applied", None)
         memory = state.pop("_friction_memory", None)
+        dyn = state.pop("_dynamics", None)
         super()._set_fmu_state(state)
-        if self._stepper is not None and depth is not None:
+        if self._stepper is not None and dyn is not None and hasattr(self._stepper, "set_state"):
+            self._stepper.set_state(dyn)
+            self._stepper.set_params(self._params())
+            self._applied = None if applied is None else tuple(applied)
+        elif self._stepper is not None and depth is not None:
             self._stepper.set_bit_depth(depth)
             self._stepper.set_friction_memory(memory)
             self._stepper.set_params(self._params())

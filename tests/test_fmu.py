@@ -1,4 +1,4 @@
-"""Tests of the string stepper (torquedrag.cosim.stepper) and of the built TorqueDrag FMU.
+"""Tests of the string stepper (torquedrag.dynamics.stepper) and of the built TorqueDrag FMU.
 
 The stepper tests run in process against closed forms (vertical hole: hookload = w L + W_block,
 frictionless soft string: hookload = w TVD + W_block, dL/dt = -a integrated by hand) and
@@ -24,7 +24,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import torquedrag as td
-from torquedrag.cosim import OPERATION_CODES, StepperParams, StringStepper, operation_code
+from torquedrag.dynamics import OPERATION_CODES, StepperParams, StringStepper, operation_code
 from torquedrag.errors import InputError
 from torquedrag.units import RPM
 
@@ -266,7 +266,7 @@ def test_build_packs_package_and_scenario(built):
     fmu = built["fmu"]
     assert fmu.is_file() and built["seconds"] < 30
     names = set(zipfile.ZipFile(fmu).namelist())
-    for n in ("resources/torque_drag.py", "resources/torquedrag/__init__.py", "resources/torquedrag/cosim/stepper.py",
+    for n in ("resources/torque_drag.py", "resources/torquedrag/__init__.py", "resources/torquedrag/dynamics/stepper.py",
               "resources/scenario/ideal.toml", "resources/scenario/ideal_xyz.csv", "resources/fmu_manifest.json",
               "binaries/linux64/TorqueDrag.so", "modelDescription.xml"):
         assert n in names, n

@@ -1,4 +1,4 @@
-"""Static-friction memory of the moving string (cosim.stepper): a string at rest keeps the
+"""Static-friction memory of the moving string (dynamics.stepper): a string at rest keeps the
 friction of its last motion until it moves the other way (hysteresis), continuously."""
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import pytest
 
 import torquedrag as td
 from conftest import PAPER
-from torquedrag.cosim.stepper import StepperParams, StringStepper
+from torquedrag.dynamics.stepper import StepperParams, StringStepper
 
 
 @pytest.fixture(scope="module")

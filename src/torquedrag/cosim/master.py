@@ -59,6 +59,17 @@ SERIES = (
     ("max_contact_force_N_per_m", TORQUE_DRAG, "max_contact_force", False),
     ("string_lock_up", TORQUE_DRAG, "lock_up", False),
     ("operation_code", TORQUE_DRAG, "operation", False),
+    # the string in time (elastic TorqueDrag): bit motion, stretch, wind-up, stick-slip, bit on bottom
+    ("bit_rpm", TORQUE_DRAG, "bit_rpm", False),
+    ("bit_velocity_m_per_s", TORQUE_DRAG, "bit_velocity", False),
+    ("string_stretch_m", TORQUE_DRAG, "string_stretch", False),
+    ("string_twist_rad", TORQUE_DRAG, "string_twist", False),
+    ("stick_slip_severity", TORQUE_DRAG, "stick_slip_severity", False),
+    ("on_bottom", TORQUE_DRAG, "on_bottom", False),
+    ("weight_on_bit_N", TORQUE_DRAG, "wob", False),
+    ("torque_on_bit_Nm", TORQUE_DRAG, "tob", False),
+    ("hole_depth_m", TORQUE_DRAG, "hole_depth", False),
+    ("rop_m_per_s", TORQUE_DRAG, "rop", False),
     ("block_velocity_m_per_s", DRAWWORKS, "block_velocity", True),
     ("block_position_m", DRAWWORKS, "block_position", False),
     ("drawworks_force_N", DRAWWORKS, "motor_force", False),
@@ -462,7 +473,7 @@ class _ProfileModel:
         self.block_weight_N = float(bw) if bw is not None and float(bw) >= 0 else sc.block_weight_N
         self.scenario = sc
         # mirror of the FMU's static-friction memory (same library code, same inputs each step)
-        from .stepper import StepperParams, StringStepper
+        from ..dynamics.stepper import StepperParams, StringStepper
 
         fm = td_params.get("friction_memory_speed")
         self.memory = StringStepper(self.prep, StepperParams(
@@ -524,6 +535,11 @@ def _summary(scenario: Scenario, spec: CosimSpec, t: np.ndarray, ser: Mapping[st
         "bit_depth_end_m": at("bit_depth_m", -1),
         "max_block_speed_m_per_s": mx("block_velocity_m_per_s", lambda a: np.max(np.abs(a))),
         "max_rpm": mx("rpm"),
+        "max_bit_rpm": mx("bit_rpm"),
+        "max_stick_slip_severity": mx("stick_slip_severity"),
+        "max_weight_on_bit_N": mx("weight_on_bit_N"),
+        "on_bottom_end": bool(at("on_bottom", -1) > 0.5) if ser.get("on_bottom") is not None and len(t) else None,
+        "hole_depth_end_m": at("hole_depth_m", -1),
         "wall_time_s": wall_s,
         "steps_per_s": steps / wall_s if wall_s > 0 else float("nan"),
         "fmus": {k: str(v) for k, v in paths.items()},

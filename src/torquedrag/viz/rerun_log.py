@@ -51,7 +51,7 @@ LIMITS = (
     ("TopDrive", "max_torque_Nm", "rig/top_drive_torque_limit", "top drive limit [kN.m]", 1e-3, (255, 200, 0)),
 )
 EVENTS = "events"
-#: TorqueDrag ``operation`` output codes -> short state labels (codes: torquedrag.cosim.stepper.OPERATION_CODES)
+#: TorqueDrag ``operation`` output codes -> short state labels (codes: torquedrag.dynamics.stepper.OPERATION_CODES)
 STRING_MOTION = {0: "static", 1: "pulling out", 2: "running in", 3: "rotating", 4: "rotating + pulling out",
                  5: "rotating + running in"}
 PROFILE_VIEWS = {   # profile -> (entity root, title, Profiles attribute, factor, unit, colour)

@@ -136,10 +136,19 @@ class StepOutputs:
     rpm: float
     weight_on_bit_N: float
     torque_on_bit_Nm: float
+    # --- string in time (torquedrag.dynamics.elastic); the quasi-static stepper fills the rigid values
+    bit_rpm: float = 0.0                   # bit speed [1/min] (quasi-static: = rpm)
+    bit_velocity_m_per_s: float = 0.0      # bit axial velocity [m/s], > 0 downhole (quasi-static: = -a)
+    stretch_m: float = 0.0                 # elastic elongation of the string in hole, sum F ds / EA [m]
+    twist_turns: float = 0.0               # torsional wind-up of the string in hole, sum M ds / GJ [turns]
+    stick_slip_severity: float = 0.0       # (max - min) / mean bit rpm over the window [1]
+    on_bottom: bool = False                # the bit is on the hole bottom (rock contact)
+    hole_depth_m: float = 0.0              # hole depth (TD, deepened by drilling) [m]
+    rop_m_per_s: float = 0.0               # rate of penetration [m/s]
 
     def __post_init__(self):
         for k in ("hookload_N", "surface_torque_Nm", "bit_depth_m", "surface_axial_force_N",
-                  "max_contact_force_N_per_m"):
+                  "max_contact_force_N_per_m", "bit_rpm", "stretch_m", "twist_turns", "stick_slip_severity"):
             v = getattr(self, k)
             if not math.isfinite(v):
                 raise SolverError(f"the solve gave a non-finite {k} = {v!r}")
@@ -172,6 +181,7 @@ class StringStepper:
         self._v_reg = float(sc.model.velocity_regularization_m_per_s)
         self._limits = dict(sc.tables.get("rig_limits", {}) or {})
         self._memory: tuple[float, float] | None = None   # unit (a, omega r) of the last slip
+        self._last_physical: StepOutputs | None = None     # last outputs with finite loads and a hook >= 0
         self.set_params(params)
         if bit_depth_m is None:
             bit_depth_m = sc.operation.bit_depth_m if sc.operation.bit_depth_m is not None else self.total_depth_m
@@ -331,6 +341,8 @@ class StringStepper:
             self._memory = memory
             raise
         self._depth = L
+        if not out.lock_up or out.hookload_N >= 0.0:
+            self._last_physical = out
         return out
 
     def _next_depth(self, dt_s, a: float) -> float:
@@ -360,26 +372,34 @@ class StringStepper:
         r = solve_on_grid(self._prep.grid, sc.string, self._hole, sc.fluid, m, model=self.model, bit_depth_m=L,
                           weight_on_bit_N=wob, torque_on_bit_Nm=tob, block_weight_N=self.block_weight_N,
                           v_reg_m_per_s=self._v_reg, profiles=False, rig_limits=self._limits)
-        if r.lock_up and not math.isfinite(r.hookload_N):
-            # helical lock-up: the string cannot transmit the push, the loads are undefined.
-            # Report the string at rest (no axial friction) with the lock-up flag and reason,
-            # so outputs stay finite and the master sees why it cannot run in.
+        rigid = dict(bit_rpm=rpm, bit_velocity_m_per_s=-a, hole_depth_m=self.total_depth_m)
+        if r.lock_up and not (math.isfinite(r.hookload_N) and r.hookload_N >= 0.0):
+            # helical lock-up (undefined loads) or a hook that would push (hookload < 0): the string cannot
+            # move as commanded.  Report the lock-up as a state with the last physical loads (issue 14):
+            # never NaN, never a pushing hook, no jump to the loads of some other motion.
             why = r.lock_up_reason
-            r = solve_on_grid(self._prep.grid, sc.string, self._hole, sc.fluid,
-                              Motion(axial_velocity_m_per_s=0.0, rpm=rpm, operation=m.operation),
-                              model=self.model, bit_depth_m=L, weight_on_bit_N=wob, torque_on_bit_Nm=tob,
-                              block_weight_N=self.block_weight_N, v_reg_m_per_s=self._v_reg, profiles=False,
-                              rig_limits=self._limits)
-            if not math.isfinite(r.hookload_N):
-                raise SolverError(f"{why}; no finite load even at rest")
-            return StepOutputs(hookload_N=r.hookload_N, surface_torque_Nm=r.surface_torque_Nm, bit_depth_m=L,
-                               surface_axial_force_N=r.surface_axial_force_N,
-                               max_contact_force_N_per_m=r.max_contact_force_N_per_m, lock_up=True,
-                               lock_up_reason=why + " (loads shown for the string at rest)",
+            last = self._last_physical
+            if last is None or abs(last.bit_depth_m - L) > 1.0:
+                rest = solve_on_grid(self._prep.grid, sc.string, self._hole, sc.fluid,
+                                     Motion(axial_velocity_m_per_s=0.0, rpm=rpm, operation=m.operation),
+                                     model=self.model, bit_depth_m=L, weight_on_bit_N=0.0, torque_on_bit_Nm=tob,
+                                     block_weight_N=self.block_weight_N, v_reg_m_per_s=self._v_reg, profiles=False,
+                                     rig_limits=self._limits)
+                if not math.isfinite(rest.hookload_N):
+                    raise SolverError(f"{why}; no finite load even at rest")
+                hook, torque = max(rest.hookload_N, 0.0), rest.surface_torque_Nm
+                surf, xmax = rest.surface_axial_force_N, rest.max_contact_force_N_per_m
+                shown = "loads shown for the string at rest"
+            else:
+                hook, torque = last.hookload_N, last.surface_torque_Nm
+                surf, xmax = last.surface_axial_force_N, last.max_contact_force_N_per_m
+                shown = "last physical loads shown"
+            return StepOutputs(hookload_N=hook, surface_torque_Nm=torque, bit_depth_m=L, surface_axial_force_N=surf,
+                               max_contact_force_N_per_m=xmax, lock_up=True, lock_up_reason=f"{why} ({shown})",
                                operation_code=code, axial_velocity_m_per_s=a, rpm=rpm, weight_on_bit_N=wob,
-                               torque_on_bit_Nm=tob)
+                               torque_on_bit_Nm=tob, **rigid)
         return StepOutputs(hookload_N=r.hookload_N, surface_torque_Nm=r.surface_torque_Nm, bit_depth_m=L,
                            surface_axial_force_N=r.surface_axial_force_N,
                            max_contact_force_N_per_m=r.max_contact_force_N_per_m, lock_up=bool(r.lock_up),
                            lock_up_reason=str(r.lock_up_reason), operation_code=code, axial_velocity_m_per_s=a,
-                           rpm=rpm, weight_on_bit_N=wob, torque_on_bit_Nm=tob)
+                           rpm=rpm, weight_on_bit_N=wob, torque_on_bit_Nm=tob, **rigid)

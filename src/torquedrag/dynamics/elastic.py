@@ -1,0 +1,536 @@
+"""The drill string in time: axial stretch and torsional wind-up with static/kinetic wall friction.
+
+:class:`ElasticString` has the interface of the quasi-static
+:class:`~torquedrag.dynamics.stepper.StringStepper` (``outputs``, ``step``, ``bit_depth_m`` ...), so the
+TorqueDrag FMU runs either.  The string in hole, from the rotary table (MD 0) to the bit (MD L), is
+cut into N elements (``ElasticParams.elements``, default 100) on a grid that spans [0, L] at every
+instant (an Eulerian grid: the nodes stay at fractions of the string in hole; material advection
+through the grid, of order v/c ~ 1e-4, is neglected).  Each element has
+
+* axial stiffness EA/ds and torsional stiffness GJ/ds of its section (cell-averaged over the
+  sections, which move with the bit; G = E / (2 (1 + nu)), nu = 0.3),
+* mass m ds and polar inertia (m/A) J ds, m = the weight in air / g (the section's nominal weight, tool
+  joints included, or density x area); no fluid added mass (the mud is neither accelerated axially
+  nor spun with the pipe in this model),
+* Kelvin-Voigt (strain-rate) damping c = beta EA / ds, the material and mud damping lumped into one
+  term that vanishes in a steady motion, so that steady loads are the quasi-static ones; beta is set so
+  that the first fixed-free mode of the string in hole has the damping ratio ``first_mode_damping``
+  (5 %), beta = 2 zeta_1 / omega_1, omega_1 = pi c / (2 L); higher modes are damped more (zeta ~ omega).
+
+The loads that do not depend on the motion come from the quasi-static T&D solve of the same
+scenario (torquedrag.solve's grid and model, stiff or soft): the frictionless solve at the current bit
+depth gives the gravity + bending load of each node's tributary length (differences of its axial
+force profile, so a frictionless string at rest hangs exactly at the solve's profile), and its
+normal/binormal contact force profile plus the tension term of Eq. (18) gives the wall contact force
+per length at any tension, X = |(f_n0 - (T - T0) k_R, f_b0)| (contact_force_N_per_m at T = T0),
+re-evaluated with the node tension at every sub-step.  The profile is solved again when the bit has
+moved by more than ``refresh_m`` (1 m).  Not modelled: the helical-buckling contact (Mitchell) and
+the torque-curvature terms of the stiff contact force (both present in the quasi-static solve).
+
+Friction, the bit-rock law and the integrator: :mod:`torquedrag.dynamics.kernel`.
+"""
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ..api import Prepared, prepare
+from ..errors import InputError, SolverError, check_finite
+from ..scenario import Scenario
+from ..solver.core import solve_on_grid
+from ..solver.grid import td_tolerance_m
+from ..solver.motion import Motion
+from ..units import G, RPM
+from . import kernel as kn
+from .stepper import MAX_RPM, OPERATION_CODES, StepOutputs, StepperParams, _check_inputs, operation_code
+
+#: Poisson's ratio of steel (shear modulus G = E / (2 (1 + nu)))
+POISSON = 0.3
+#: the node coefficients are re-evaluated when the bit has moved this far [m] (weight error w x 0.25 m)
+GEOMETRY_TOLERANCE_m = 0.25
+#: operation code of a string sitting on bottom with the bit turning (drilling) [see OPERATION_CODES]
+
+
+@dataclass(frozen=True)
+class ElasticParams:
+    """Parameters of the string in time (SI).
+
+    elements: number of elements along the string in hole [1], 4..2000.
+    static_friction_ratio: mu_static / mu_kinetic [1], >= 1 (1: Coulomb, static = kinetic).
+    stribeck_velocity_m_per_s: slip speed over which friction decays from static to kinetic [m/s];
+        0 = a jump at the onset of slip.
+    rock_specific_energy_Pa: intrinsic specific energy eps of the rock (Detournay & Defourny 1992) [Pa].
+    bit_cutting_ratio: zeta of the same law [1] (W = zeta eps a d, T = eps a^2 d / 2).
+    bit_radius_m: bit radius a [m]; None = half the hole diameter.
+    first_mode_damping: Kelvin-Voigt damping ratio of the first fixed-free axial and torsional modes [1],
+        in [0, 0.5]; the sub-step shrinks as it grows (:attr:`ElasticString.time_step_s`).
+    cfl: time step / (ds / c) [1], in (0, 0.8].
+    refresh_m: the contact profile is solved again after the bit moved this far [m].
+    stick_slip_window_s: window of the stick-slip severity [s].
+    """
+
+    elements: int = 100
+    static_friction_ratio: float = 1.0
+    stribeck_velocity_m_per_s: float = 0.0
+    rock_specific_energy_Pa: float = 100e6
+    bit_cutting_ratio: float = 0.8
+    bit_radius_m: float | None = None
+    first_mode_damping: float = 0.05
+    cfl: float = 0.6
+    refresh_m: float = 1.0
+    stick_slip_window_s: float = 10.0
+
+    def __post_init__(self):
+        w = "elastic string parameters"
+        if isinstance(self.elements, bool) or not isinstance(self.elements, (int, np.integer)) \
+                or not 4 <= int(self.elements) <= 2000:
+            raise InputError(w, "elements", self.elements, "expected a whole number of elements in [4, 2000]")
+        r = check_finite(w, "static_friction_ratio", self.static_friction_ratio)
+        if not 1.0 <= r <= 5.0:
+            raise InputError(w, "static_friction_ratio", r, "expected mu_static / mu_kinetic in [1, 5]")
+        for name in ("stribeck_velocity_m_per_s", "refresh_m"):
+            if check_finite(w, name, getattr(self, name)) < 0:
+                raise InputError(w, name, getattr(self, name), "expected a value >= 0")
+        for name in ("rock_specific_energy_Pa", "bit_cutting_ratio", "stick_slip_window_s"):
+            if check_finite(w, name, getattr(self, name)) <= 0:
+                raise InputError(w, name, getattr(self, name), "expected a value > 0")
+        if self.bit_radius_m is not None and check_finite(w, "bit_radius_m", self.bit_radius_m) <= 0:
+            raise InputError(w, "bit_radius_m", self.bit_radius_m, "expected a bit radius > 0 m")
+        if not 0.0 <= check_finite(w, "first_mode_damping", self.first_mode_damping) <= 0.5:
+            raise InputError(w, "first_mode_damping", self.first_mode_damping, "expected a damping ratio in [0, 0.5]")
+        if not 0.0 < check_finite(w, "cfl", self.cfl) <= 0.8:
+            raise InputError(w, "cfl", self.cfl, "expected a Courant number in (0, 0.8]")
+
+
+class ElasticString:
+    """The string in time; see the module docstring.  SI units; inputs as the quasi-static stepper's.
+
+    ``bit_depth_m``: None = the scenario's operation bit depth, else TD.  ``hole_depth_m``: the hole
+    bottom, None = TD (the bit tags bottom there; drilling deepens it past TD along the last tangent).
+    """
+
+    def __init__(self, prepared: Prepared, params: StepperParams = StepperParams(),
+                 elastic: ElasticParams = ElasticParams(), bit_depth_m: float | None = None,
+                 hole_depth_m: float | None = None):
+        if not isinstance(prepared, Prepared):
+            raise InputError("ElasticString", "prepared", type(prepared).__name__,
+                             "expected a torquedrag.Prepared (torquedrag.prepare(scenario))")
+        if not isinstance(elastic, ElasticParams):
+            raise InputError("ElasticString", "elastic", type(elastic).__name__, "expected an ElasticParams")
+        self._prep = prepared
+        sc = prepared.scenario
+        self._ep = elastic
+        self._r_ref_m = float(sc.string.sections[-1].contact_radius_m)
+        self._v_reg = float(sc.model.velocity_regularization_m_per_s)
+        self._limits = dict(sc.tables.get("rig_limits", {}) or {})
+        self.set_params(params)
+        td = self.total_depth_m
+        if bit_depth_m is None:
+            bit_depth_m = sc.operation.bit_depth_m if sc.operation.bit_depth_m is not None else td
+        L = check_finite("ElasticString", "bit_depth_m", bit_depth_m)
+        if not 0.0 < L <= td + td_tolerance_m(td):
+            raise InputError("ElasticString", "bit_depth_m", L, f"expected a bit depth in (0, {td:.3f}] m MD")
+        H = td if hole_depth_m is None else check_finite("ElasticString", "hole_depth_m", hole_depth_m)
+        if H < min(L, td) - 1e-9:
+            raise InputError("ElasticString", "hole_depth_m", H, f"expected a hole depth >= the bit depth {L:.3f} m")
+        n = int(elastic.elements)
+        self._n = n
+        self._st = np.array([min(L, td), H, 0.0])
+        self._v = np.zeros(n + 1)
+        self._w = np.zeros(n + 1)
+        self._T = np.zeros(n)
+        self._Q = np.zeros(n)
+        self._scr = np.zeros((8, n + 1))
+        self._out = np.zeros(kn.N_OUT)
+        self._inp = np.zeros(kn.N_INP)
+        self._ref_L = None
+        self._geom_L = None
+        self._initialized = False
+        self._window: deque = deque()
+        self._wmin: deque = deque(); self._wmax: deque = deque()
+        self._wsum = 0.0; self._wcnt = 0.0
+        self._time_s = 0.0
+        self._last: StepOutputs | None = None
+        bit_r = elastic.bit_radius_m if elastic.bit_radius_m is not None else 0.5 * sc.hole.diameter_m
+        self._bit_r = float(bit_r)
+
+    @classmethod
+    def from_scenario(cls, scenario: Scenario, *, ds_m: float | None = None, params: StepperParams = StepperParams(),
+                      elastic: ElasticParams = ElasticParams(), bit_depth_m: float | None = None) -> "ElasticString":
+        """Prepare ``scenario`` once (T&D grid spacing ``ds_m`` [m], None: the scenario's) and wrap it."""
+        return cls(prepare(scenario, ds_m), params, elastic, bit_depth_m)
+
+    # ------------------------------------------------------------------ properties
+    prepared = property(lambda self: self._prep)
+    scenario = property(lambda self: self._prep.scenario)
+    params = property(lambda self: self._params)
+    elastic_params = property(lambda self: self._ep)
+    r_ref_m = property(lambda self: self._r_ref_m)
+    elements = property(lambda self: self._n)
+
+    @property
+    def total_depth_m(self) -> float:
+        return self._prep.grid.total_md_m
+
+    @property
+    def node_spacing_m(self) -> float:
+        """T&D grid spacing [m] (the element length is bit depth / elements)."""
+        return float(self._prep.grid.h_m)
+
+    @property
+    def bit_depth_m(self) -> float:
+        return float(self._st[kn.S_L])
+
+    @property
+    def hole_depth_m(self) -> float:
+        return float(self._st[kn.S_H])
+
+    @property
+    def model(self) -> str:
+        return self._params.model or self.scenario.model.type
+
+    @property
+    def block_weight_N(self) -> float:
+        bw = self._params.block_weight_N
+        return float(self.scenario.block_weight_N if bw is None else bw)
+
+    @property
+    def time_step_s(self) -> float:
+        """Internal (sub-)step bound [s]: cfl x the shortest element transit time ds / c."""
+        self._geometry()
+        return self._h_max
+
+    @property
+    def state(self) -> dict:
+        """The full state as plain lists (for FMU get/set state)."""
+        return {"v": self._v.tolist(), "w": self._w.tolist(), "T": self._T.tolist(), "Q": self._Q.tolist(),
+                "st": self._st.tolist(), "init": self._initialized, "time": self._time_s,
+                "window": [[t, s_, c_, lo, hi] for (t, s_, c_), lo, hi in zip(self._window, self._wmin, self._wmax)]}
+
+    def set_state(self, s: dict) -> None:
+        self._v[:] = s["v"]; self._w[:] = s["w"]; self._T[:] = s["T"]; self._Q[:] = s["Q"]
+        self._st[:] = s["st"]
+        self._initialized = bool(s["init"])
+        self._time_s = float(s["time"])
+        self._window, self._wmin, self._wmax = deque(), deque(), deque()
+        self._wsum = self._wcnt = 0.0
+        for t, s_, c_, lo, hi in s["window"]:
+            self._window.append((t, s_, c_)); self._wmin.append(lo); self._wmax.append(hi)
+            self._wsum += s_; self._wcnt += c_
+        self._geom_L = None
+
+    #: the quasi-static stepper's static-friction memory has no meaning here (friction is a state)
+    friction_memory = None
+
+    def set_friction_memory(self, direction) -> None:  # noqa: D401 - interface of StringStepper
+        """No-op: the elastic string's friction state is its velocity and force field (:attr:`state`)."""
+
+    def set_params(self, params: StepperParams) -> None:
+        if not isinstance(params, StepperParams):
+            raise InputError("ElasticString", "params", type(params).__name__, "expected a StepperParams")
+        hole = self.scenario.hole
+        if params.friction_factor is not None:
+            hole = replace(hole, friction=hole.friction.scaled_to(params.friction_factor))
+        self._params, self._hole = params, hole
+        self._ref_L = None
+        self._geom_L = None
+
+    def operation_code(self, axial_velocity_m_per_s: float, rpm: float) -> int:
+        return operation_code(axial_velocity_m_per_s, rpm, self._r_ref_m, self._v_reg)
+
+    # ------------------------------------------------------------------ geometry and loads
+    def _solve(self, L: float, a: float = 0.0, rpm: float = 0.0, frictionless: bool = True, wob=0.0, tob=0.0):
+        sc = self.scenario
+        hole = replace(self._hole, friction=self._hole.friction.scaled_to(0.0)) if frictionless else self._hole
+        return solve_on_grid(self._prep.grid, sc.string, hole, sc.fluid,
+                             Motion(axial_velocity_m_per_s=a, rpm=rpm, operation="elastic reference"),
+                             model=self.model, bit_depth_m=min(L, self.total_depth_m), weight_on_bit_N=wob,
+                             torque_on_bit_Nm=tob, block_weight_N=0.0, v_reg_m_per_s=self._v_reg, profiles=True,
+                             rig_limits={}, buckling=False)
+
+    def _reference(self, L: float) -> None:
+        """Frictionless T&D profile at bit depth L: axial force T0, contact components and curvature."""
+        r = self._solve(L)
+        p = r.profiles
+        md = np.asarray(p.md_m, float)
+        T0 = np.asarray(p.axial_force_N, float)
+        if not np.all(np.isfinite(T0)):
+            raise SolverError(f"the frictionless reference solve at bit depth {L:.2f} m is not finite")
+        kR = np.asarray(p.curvature_1_per_m, float)
+        self._ref = (md, T0, np.asarray(p.contact_normal_N_per_m, float) + T0 * kR,
+                     np.asarray(p.contact_binormal_N_per_m, float), kR)
+        self._ref_L = L
+
+    def _T0(self, s: np.ndarray) -> np.ndarray:
+        """Frictionless axial force at MD s, extended linearly below the reference bit depth."""
+        md, T0 = self._ref[0], self._ref[1]
+        out = np.interp(s, md, T0)
+        if len(md) > 1:
+            slope = (T0[-1] - T0[-2]) / max(md[-1] - md[-2], 1e-12)
+            below = s > md[-1]
+            out[below] = T0[-1] + slope * (s[below] - md[-1])
+        return out
+
+    def _geometry(self) -> None:
+        """Per-node and per-element coefficients at the current bit depth (cheap; cached while L stays)."""
+        L = float(self._st[kn.S_L])
+        if self._ref_L is None or abs(L - self._ref_L) > self._ep.refresh_m:
+            self._reference(L)
+            self._geom_L = None
+        if self._geom_L is not None and abs(L - self._geom_L) <= GEOMETRY_TOLERANCE_m:
+            return
+        sc = self.scenario
+        n = self._n
+        ds = L / n
+        s = np.linspace(0.0, L, n + 1)
+        lo, hi = s[:-1], s[1:]
+        secs = sc.string.sections
+        mass = [s_.weight_in_air_N_per_m() / G for s_ in secs]
+        area = [s_.area_m2 for s_ in secs]
+        jp = [2.0 * s_.inertia_m4 for s_ in secs]
+        E = [s_.youngs_modulus_Pa for s_ in secs]
+        if len(secs) == 1:
+            prop = lambda vals: np.full(n, float(vals[0]))  # noqa: E731
+        else:
+            prop = lambda vals: sc.string.property_profile(vals, L, lo, hi)  # noqa: E731
+        m_e = prop(mass)
+        EA = prop([e * a for e, a in zip(E, area)])
+        GJ = prop([e / (2.0 * (1.0 + POISSON)) * j for e, j in zip(E, jp)])
+        J_e = prop([mm / a * j for mm, a, j in zip(mass, area, jp)])
+        r_e = prop([s_.contact_radius_m for s_ in secs])
+        half = 0.5 * ds
+        m = np.zeros(n + 1); J = np.zeros(n + 1); r = np.zeros(n + 1)
+        m[:-1] += half * m_e; m[1:] += half * m_e
+        J[:-1] += half * J_e; J[1:] += half * J_e
+        r[:-1] += 0.5 * r_e; r[1:] += 0.5 * r_e
+        r[0] = r_e[0]; r[-1] = r_e[-1]
+        a_i = np.maximum(s - half, 0.0)
+        b_i = np.minimum(s + half, L)
+        ln = b_i - a_i
+        p = self._T0(a_i) - self._T0(b_i)
+        md, _, An, Ab, kR = self._ref
+        # beyond the reference (drilled ahead of TD): straight along the last tangent
+        An_i = np.interp(s, md, An)
+        Ab_i = np.interp(s, md, Ab)
+        kR_i = np.where(s <= md[-1] + 1e-9, np.interp(s, md, kR), 0.0)
+        mu = self._hole.friction.cell_average(a_i, np.maximum(b_i, a_i + 1e-9))
+        ca_speed = np.sqrt(EA / m_e)
+        ct_speed = np.sqrt(GJ / J_e)
+        zeta = self._ep.first_mode_damping
+        c_a, c_t = float(np.mean(ca_speed)), float(np.mean(ct_speed))
+        beta_a = 2.0 * zeta / (math.pi * c_a / (2.0 * L))
+        beta_t = 2.0 * zeta / (math.pi * c_t / (2.0 * L))
+        self._c = dict(m=m, J=J, r=r, ka=EA / ds, kt=GJ / ds, ca=beta_a * EA / ds, ct=beta_t * GJ / ds, p=p,
+                       An=An_i, Ab=Ab_i, kR=kR_i, ln=ln, mu=mu)
+        self._EA, self._GJ, self._ds = EA, GJ, ds
+        # explicit bound with stiffness-proportional damping: h omega_max <= 2 (sqrt(1 + z^2) - z), z = beta omega_max / 2
+        bound = math.inf
+        for speed, beta in ((ca_speed.max(), beta_a), (ct_speed.max(), beta_t)):
+            om = 2.0 * speed / ds
+            z = 0.5 * beta * om
+            bound = min(bound, 2.0 / om * (math.sqrt(1.0 + z * z) - z))
+        self._h_max = self._ep.cfl * bound
+        self._wave = (float(np.mean(ca_speed)), float(np.mean(ct_speed)))
+        # rock contact: penalty as stiff as the last element, damped at half critical with the bit node mass
+        self._k_c = float(EA[-1] / ds)
+        self._c_c = float(math.sqrt(self._k_c * m[-1]))
+        self._geom_L = L
+
+    @property
+    def wave_speeds_m_per_s(self) -> tuple[float, float]:
+        """Mean axial and torsional wave speeds sqrt(EA/m), sqrt(GJ/(m J/A)) [m/s] of the string in hole."""
+        self._geometry()
+        return self._wave
+
+    # ------------------------------------------------------------------ initial state
+    def initialize(self, axial_velocity_m_per_s: float = 0.0, rpm: float = 0.0, weight_on_bit_N: float = 0.0,
+                   torque_on_bit_Nm: float = 0.0) -> None:
+        """Start from the quasi-static solve for the given motion (at rest: the frictionless hanging string)."""
+        a, rpm, wob, tob = _check_inputs("ElasticString.initialize", axial_velocity_m_per_s, rpm,
+                                         weight_on_bit_N, torque_on_bit_Nm)
+        self._geometry()
+        L = self.bit_depth_m
+        n = self._n
+        mid = (np.arange(n) + 0.5) * (L / n)
+        if a == 0.0 and rpm == 0.0:
+            # the discrete equilibrium of the frictionless string: node loads summed from the bit
+            c = self._c
+            T = np.empty(n)
+            acc = -wob
+            for e in range(n - 1, -1, -1):
+                acc += c["p"][e + 1]
+                T[e] = acc
+            self._T[:] = T
+            self._Q[:] = tob
+        else:
+            r = self._solve(L, a, rpm, frictionless=False, wob=wob, tob=tob)
+            md = r.profiles.md_m
+            self._T[:] = np.interp(mid, md, r.profiles.axial_force_N)
+            self._Q[:] = np.interp(mid, md, r.profiles.torque_Nm)
+        self._v[:] = -a
+        self._w[:] = rpm * RPM
+        self._initialized = True
+
+    # ------------------------------------------------------------------ stepping
+    def outputs(self, axial_velocity_m_per_s: float = 0.0, rpm: float = 0.0, weight_on_bit_N: float = 0.0,
+                torque_on_bit_Nm: float = 0.0) -> StepOutputs:
+        """Outputs of the current state (initialising it from the quasi-static solve the first time)."""
+        a, rpm, wob, tob = _check_inputs("ElasticString.outputs", axial_velocity_m_per_s, rpm,
+                                         weight_on_bit_N, torque_on_bit_Nm)
+        if not self._initialized:
+            self.initialize(a, rpm, wob, tob)
+        if self._last is None:
+            self._run(0, 0.0, a, rpm, wob, tob)
+            self._last = self._collect(a, rpm, wob, tob)
+        return self._last
+
+    def _run(self, n_sub: int, h: float, a: float, rpm: float, wob: float, tob: float) -> None:
+        c = self._c
+        inp = self._inp
+        inp[kn.I_V_TOP] = -a
+        inp[kn.I_W_TOP] = rpm * RPM
+        inp[kn.I_W_BLOCK] = self.block_weight_N
+        inp[kn.I_M_BLOCK] = self.block_weight_N / G
+        inp[kn.I_WOB_EXT] = wob
+        inp[kn.I_TOB_EXT] = tob
+        inp[kn.I_MU_RATIO] = self._ep.static_friction_ratio
+        inp[kn.I_V_S] = self._ep.stribeck_velocity_m_per_s
+        inp[kn.I_K_C] = self._k_c
+        inp[kn.I_C_C] = self._c_c
+        eps, zeta = self._ep.rock_specific_energy_Pa, self._ep.bit_cutting_ratio
+        inp[kn.I_CUT] = 1.0 / (self._bit_r * zeta * eps)
+        inp[kn.I_TOBC] = self._bit_r / (2.0 * zeta)
+        out = self._out
+        out[:] = 0.0
+        out[kn.O_RPM_MIN] = math.inf
+        out[kn.O_RPM_MAX] = -math.inf
+        kn.advance(max(int(n_sub), 1) if n_sub else 0, h, self._v, self._w, self._T, self._Q, c["m"], c["J"], c["r"],
+                   c["ka"], c["kt"], c["ca"], c["ct"], c["p"], c["An"], c["Ab"], c["kR"], c["ln"], c["mu"],
+                   inp, self._st, out, self._scr)
+        if n_sub == 0:
+            brpm = self._w[-1] / RPM
+            out[kn.O_RPM_MIN] = out[kn.O_RPM_MAX] = out[kn.O_RPM_SUM] = brpm
+            out[kn.O_N] = 1.0
+            self._static_outputs()
+
+    def _static_outputs(self) -> None:
+        """Hook force and surface torque of the current state without stepping (at t = 0)."""
+        c = self._c
+        self._out[kn.O_HOOK] = self._T[0] + c["p"][0]
+        self._out[kn.O_TORQUE] = self._Q[0]
+        x = np.hypot(c["An"] - np.concatenate([[self._T[0]], 0.5 * (self._T[:-1] + self._T[1:]), [0.5 * self._T[-1]]])
+                     * c["kR"], c["Ab"])
+        self._out[kn.O_XMAX] = float(x.max())
+        pen = self._st[kn.S_L] - self._st[kn.S_H]
+        self._out[kn.O_WOB] = max(self._k_c * pen, 0.0) if pen > 0 else 0.0
+
+    def step(self, dt_s: float, axial_velocity_m_per_s: float, rpm: float, weight_on_bit_N: float = 0.0,
+             torque_on_bit_Nm: float = 0.0) -> StepOutputs:
+        """Advance by ``dt_s`` [s] with the inputs held (sub-steps as the stability limit needs).
+
+        Atomic: on an error (bad input, the bit would leave the hole) the state is unchanged.
+        """
+        a, rpm, wob, tob = _check_inputs("ElasticString.step", axial_velocity_m_per_s, rpm,
+                                         weight_on_bit_N, torque_on_bit_Nm)
+        dt = check_finite("ElasticString.step", "dt_s", dt_s)
+        if dt < 0:
+            raise InputError("ElasticString.step", "dt_s", dt_s, "expected a time step >= 0 s")
+        if not self._initialized:
+            self.initialize(0.0, 0.0)
+        saved = (self._v.copy(), self._w.copy(), self._T.copy(), self._Q.copy(), self._st.copy())
+        try:
+            self._geometry()
+            n_sub = math.ceil(dt / self._h_max * (1.0 - 1e-12)) if dt > 0 else 0
+            # refresh the geometry within a long step if the bit would move far
+            remaining = n_sub
+            h = dt / n_sub if n_sub else 0.0
+            stats = [math.inf, -math.inf, 0.0, 0.0]
+            while remaining > 0:
+                self._geometry()
+                chunk = remaining
+                vb = abs(self._v[-1]) + abs(a)
+                if vb > 0:
+                    chunk = min(remaining, max(1, int(0.5 * self._ds / max(vb * h, 1e-300))))
+                self._run(chunk, h, a, rpm, wob, tob)
+                o = self._out
+                stats = [min(stats[0], o[kn.O_RPM_MIN]), max(stats[1], o[kn.O_RPM_MAX]), stats[2] + o[kn.O_RPM_SUM],
+                         stats[3] + o[kn.O_N]]
+                remaining -= chunk
+            if n_sub == 0:
+                self._run(0, 0.0, a, rpm, wob, tob)
+                o = self._out
+                stats = [o[kn.O_RPM_MIN], o[kn.O_RPM_MAX], o[kn.O_RPM_SUM], o[kn.O_N]]
+            L = self.bit_depth_m
+            if not (L > 0.0):
+                raise InputError("ElasticString.step", "bit_depth_m", L,
+                                 "the bit would leave the hole: stop pulling before the bit reaches the surface")
+            if not (np.all(np.isfinite(self._T)) and np.all(np.isfinite(self._v))):
+                raise SolverError("the elastic string diverged (non-finite state); reduce cfl or the element count")
+            self._time_s += dt
+            self._push_window(self._time_s, stats)
+            out = self._collect(a, rpm, wob, tob)
+        except Exception:
+            self._v[:], self._w[:], self._T[:], self._Q[:], self._st[:] = saved
+            self._geom_L = None
+            raise
+        self._last = out
+        return out
+
+    def _push_window(self, t: float, stats) -> None:
+        self._window.append((t, stats[2], stats[3]))
+        self._wmin.append(stats[0]); self._wmax.append(stats[1])
+        self._wsum += stats[2]; self._wcnt += stats[3]
+        while self._window and self._window[0][0] <= t - self._ep.stick_slip_window_s + 1e-9:
+            _, s_, c_ = self._window.popleft()
+            self._wmin.popleft(); self._wmax.popleft()
+            self._wsum -= s_; self._wcnt -= c_
+
+    def severity(self) -> float:
+        """Stick-slip severity (max - min) / mean of the bit rpm over the window [1] (0 when the mean is ~0)."""
+        if not self._window:
+            return 0.0
+        lo = min(self._wmin)
+        hi = max(self._wmax)
+        mean = self._wsum / max(self._wcnt, 1.0)
+        if abs(mean) < 1e-3:
+            return 0.0
+        return float((hi - lo) / abs(mean))
+
+    def _collect(self, a: float, rpm: float, wob_ext: float, tob_ext: float) -> StepOutputs:
+        o = self._out
+        bw = self.block_weight_N
+        free = self._st[kn.S_FREE] > 0.5
+        surface = float(o[kn.O_HOOK])
+        hook = max(surface + bw, 0.0)
+        torque = float(o[kn.O_TORQUE])
+        L = self.bit_depth_m
+        H = self.hole_depth_m
+        wob = float(o[kn.O_WOB]) + wob_ext
+        lock, why = False, ""
+        if free:
+            lock, why = True, ("the hook carries nothing: the block rests on the string and the surface would have "
+                               "to push to go on running in (slack-off lock-up)")
+        cap = self._limits.get("max_hookload_N")
+        if cap is not None and hook > cap and a > 0:
+            lock, why = True, (why + "; " if why else "") + \
+                f"dead lock: hookload {hook / 1e3:.1f} kN exceeds the rig capacity {cap / 1e3:.1f} kN"
+        tq = self._limits.get("max_torque_Nm")
+        if tq is not None and rpm != 0 and abs(torque) > tq:
+            lock, why = True, (why + "; " if why else "") + \
+                f"cannot rotate: surface torque {torque / 1e3:.2f} kN·m exceeds the top-drive limit {tq / 1e3:.2f} kN·m"
+        stretch = float(np.sum(self._T / self._EA) * self._ds)
+        twist = float(np.sum(self._Q / self._GJ) * self._ds) / (2.0 * math.pi)
+        return StepOutputs(hookload_N=hook, surface_torque_Nm=torque, bit_depth_m=L,
+                           surface_axial_force_N=surface, max_contact_force_N_per_m=float(o[kn.O_XMAX]),
+                           lock_up=lock, lock_up_reason=why, operation_code=self.operation_code(a, rpm),
+                           axial_velocity_m_per_s=a, rpm=rpm, weight_on_bit_N=wob,
+                           torque_on_bit_Nm=float(o[kn.O_TOB]) + tob_ext, bit_rpm=float(self._w[-1] / RPM),
+                           bit_velocity_m_per_s=float(self._v[-1]), stretch_m=stretch, twist_turns=twist,
+                           stick_slip_severity=self.severity(), on_bottom=bool(L >= H and o[kn.O_WOB] > 0.0),
+                           hole_depth_m=H, rop_m_per_s=float(o[kn.O_ROP]))
+
+
+__all__ = ["ElasticString", "ElasticParams", "POISSON", "MAX_RPM", "OPERATION_CODES"]

@@ -1,0 +1,319 @@
+"""Time stepping of the elastic drill string: lumped masses on an MD grid, explicit in time.
+
+Nodes i = 0 (rotary table) ... N (bit), elements e = 0 ... N-1 between nodes e and e+1.
+State: node axial velocity v_i [m/s, along +MD = downhole], node spin w_i [rad/s, > 0 clockwise
+seen from above], element tension T_e [N, > 0 tension, effective] and element torque Q_e [N m,
+transmitted downwards, > 0 in the rotation direction]; bit MD L and hole depth H [m].
+
+Per sub-step h (symplectic Euler: velocities from the forces of the old state, then the element
+forces from the new velocities):
+
+    m_i dv_i/dt = T_i - T_(i-1) + p_i - f_a,i          (p_i: gravity and bending load of node i)
+    J_i dw_i/dt = Q_(i-1) - Q_i - f_t,i r_i
+    dT_e/dt = EA/ds (v_(e+1) - v_e),    dQ_e/dt = GJ/ds (w_e - w_(e+1))
+
+plus Kelvin-Voigt damping c (v_(e+1) - v_e) in the element forces (zero in a steady motion).
+
+Wall friction (paper Eq. 20 over the node's slip velocity (v, w r)) is integrated implicitly
+(a discrete Karnopp stick check): the friction force that would stop the node within the step is
+computed; if it is within the static capacity mu_s N (N = contact force x tributary length) the
+node sticks (v = w = 0, friction = exactly what holds it); otherwise kinetic friction
+mu_k(|v_slip|) N opposes the predicted slip direction, split between axial and rotary as the
+velocity components are (Eq. 20), with an optional Stribeck decay
+mu_k(v) = mu (1 + (mu_s/mu - 1) exp(-v / v_s)).  This is unconditionally stable, holds a string at
+rest with exactly the force applied, and reverses the friction of a node as soon as its own
+velocity reverses.
+
+Contact force per length (stiff/soft T&D solve, linear in the tension through the -F_t kappa
+term of Eq. 18): X_i = hypot(An_i - T_i kR_i, Ab_i), with An, Ab the normal/binormal contact
+components of the frictionless T&D solve plus T0 kR (so that X is exact at any tension).
+
+Bit: off bottom the bit node is free (external WOB/TOB inputs only).  On bottom (L > H) the rock
+pushes with a penalty spring-dashpot W = k_c (L - H) + c_c v_N >= 0, the hole deepens at
+ROP = W / (a zeta eps) * w_N / (2 pi) (depth of cut per revolution d = W / (a zeta eps)), and the
+bit torque is TOB = W a / (2 zeta), a Coulomb torque (sticks at w_N = 0): the cutting response of
+Detournay & Defourny (1992), "A phenomenological model for the drilling action of drag bits",
+Int. J. Rock Mech. Min. Sci. 29(1), 13-23 (W_c = zeta eps a d, T_c = eps a^2 d / 2).
+
+Top: node 0 follows the block (velocity) and the top drive (spin).  When the hook would have to
+push (hook load < 0) the hook goes slack: node 0 becomes free, carrying the block's weight and
+mass, until the block moves up relative to it again.
+
+Stability: explicit (symplectic Euler) for the wave and damping part: lumped masses, omega_max = 2 c / ds
+(c = sqrt(EA / m)); with the stiffness-proportional damping ratio z = beta omega_max / 2 at omega_max the
+bound is h < (2 / omega_max)(sqrt(1 + z^2) - z) (= ds / c undamped); the caller uses cfl = 0.6 of it for the
+faster of the axial and torsional waves.  The friction is implicit and adds no limit.
+
+Written as plain loops over floats for numba (compiled and cached like solver/kernel.py:
+content-keyed on-disk cache; plain Python without numba).
+"""
+from __future__ import annotations
+
+import math
+import os
+
+try:  # optional compiled kernel
+    import numba as _numba
+    from numba import njit as _njit
+    HAVE_NUMBA = True
+except Exception:  # pragma: no cover - numba missing
+    _numba = None
+    HAVE_NUMBA = False
+
+#: True when the functions below run compiled (numba present and NUMBA_DISABLE_JIT not set)
+COMPILED = bool(HAVE_NUMBA and not _numba.config.DISABLE_JIT)
+#: where the compiled code of this module is cached ('' = not cached)
+CACHE_DIR = ""
+
+# layout of the scalar input vector ``inp`` of :func:`advance`
+I_V_TOP, I_W_TOP, I_W_BLOCK, I_M_BLOCK, I_WOB_EXT, I_TOB_EXT, I_MU_RATIO, I_V_S, I_K_C, I_C_C, I_CUT, I_TOBC = range(12)
+N_INP = 12
+# layout of the state vector ``st``
+S_L, S_H, S_FREE = range(3)
+N_ST = 3
+# layout of the output vector ``out`` (filled by :func:`advance`)
+(O_RPM_MIN, O_RPM_MAX, O_RPM_SUM, O_N, O_WOB, O_TOB, O_HOOK, O_TORQUE, O_XMAX, O_ROP, O_STUCK) = range(11)
+N_OUT = 11
+
+
+def _content_keyed_cache():
+    """numba cache class keyed by this file's content (as solver/kernel.py does, for this file)."""
+    import hashlib
+
+    from numba.core import caching as nc
+
+    here = os.path.abspath(__file__)
+    with open(here, "rb") as f:
+        digest = hashlib.sha1(f.read()).hexdigest()[:16]
+    root = os.environ.get("TORQUEDRAG_NUMBA_CACHE_DIR") or os.path.join(
+        nc.AppDirs(appname="numba", appauthor=False).user_cache_dir, "torquedrag")
+
+    class _ContentKeyedLocator(nc.UserWideCacheLocator):
+        def __init__(self, py_func, py_file):
+            super().__init__(py_func, py_file)
+            self._cache_path = os.path.join(root, f"dynamics-{digest}")
+
+        @classmethod
+        def from_function(cls, py_func, py_file):
+            if os.path.abspath(py_file) != here:
+                return None
+            return super().from_function(py_func, py_file)
+
+    base = getattr(nc, "CacheImpl", None) or getattr(nc, "_CacheImpl")
+
+    class _Impl(nc.CompileResultCacheImpl):
+        _locator_classes = [_ContentKeyedLocator] + list(base._locator_classes)
+
+    class _Cache(nc.FunctionCache):
+        _impl_class = _Impl
+
+    return _Cache
+
+
+_CACHE_CLASS = None
+if COMPILED:
+    try:
+        _CACHE_CLASS = _content_keyed_cache()
+    except Exception:  # pragma: no cover
+        _CACHE_CLASS = None
+
+
+def _jit(f):
+    """numba.njit(f) with the content-keyed disk cache (f itself without numba)."""
+    global CACHE_DIR
+    if not HAVE_NUMBA:
+        return f
+    disp = _njit(error_model="numpy", nogil=True)(f)
+    if not COMPILED:
+        return disp
+    try:
+        if _CACHE_CLASS is not None:
+            disp._cache = _CACHE_CLASS(disp.py_func)
+        else:  # pragma: no cover
+            disp.enable_caching()
+        CACHE_DIR = disp._cache._cache_path
+    except Exception:  # pragma: no cover - no writable cache folder: compiled once per process
+        CACHE_DIR = ""
+    return disp
+
+
+@_jit
+def advance(n_sub, h, v, w, T, Q, m, J, r, ka, kt, ca, ct, p, An, Ab, kR, ln, mu, inp, st, out, scr):
+    """Advance the string by ``n_sub`` sub-steps of ``h`` [s] with the inputs ``inp`` held (module docstring).
+
+    Arrays are updated in place: v, w (N+1 nodes), T, Q (N elements), st (state), out (outputs over the
+    call: bit rpm min/max/sum and count, last WOB, TOB, hook force [N, without block weight], surface
+    torque, largest contact force, ROP, number of stuck nodes); scr is scratch, shape (8, N+1).
+    """
+    n = T.shape[0]
+    two_pi = 2.0 * math.pi
+    v_top = inp[I_V_TOP]
+    w_top = inp[I_W_TOP]
+    w_block = inp[I_W_BLOCK]
+    m_block = inp[I_M_BLOCK]
+    wob_ext = inp[I_WOB_EXT]
+    tob_ext = inp[I_TOB_EXT]
+    ratio = inp[I_MU_RATIO]
+    v_s = inp[I_V_S]
+    k_c = inp[I_K_C]
+    c_c = inp[I_C_C]
+    cut = inp[I_CUT]
+    tobc = inp[I_TOBC]
+    rpm_per_rad_s = 60.0 / two_pi
+    va = scr[0]
+    wa = scr[1]
+    nn = scr[2]
+    mm = scr[3]
+    cp = scr[4]
+    dp = scr[5]
+    hook = 0.0
+    qtop = 0.0
+    wrock = 0.0
+    tbit = 0.0
+    xmax = 0.0
+    rop = 0.0
+    stuck = 0
+    for _ in range(n_sub):
+        L = st[S_L]
+        H = st[S_H]
+        free = st[S_FREE] > 0.5
+        if not free:
+            v[0] = v_top
+        w[0] = w_top
+        # rock under the bit (penalty spring-dashpot, unilateral)
+        pen = L - H
+        wrock = 0.0
+        if pen > 0.0:
+            wrock = k_c * pen + c_c * v[n]
+            if wrock < 0.0:
+                wrock = 0.0
+        wbit = wrock + wob_ext
+        xmax = 0.0
+        i0 = 0 if free else 1
+        # node 0 (prescribed): friction of its half element, for the hook force and surface torque
+        if not free:
+            x0 = math.hypot(An[0] - T[0] * kR[0], Ab[0])
+            xmax = x0
+            sa = v[0]
+            stt = w[0] * r[0]
+            sp = math.hypot(sa, stt)
+            fa0 = 0.0
+            ft0 = 0.0
+            if sp > 0.0:
+                mk = mu[0]
+                if v_s > 0.0:
+                    mk = mu[0] * (1.0 + (ratio - 1.0) * math.exp(-sp / v_s))
+                fm = mk * x0 * ln[0]
+                fa0 = fm * sa / sp
+                ft0 = fm * stt / sp
+            hook = p[0] - fa0
+            qtop = ft0 * r[0]
+        # element forces with the old velocities: tension + Kelvin-Voigt damping (explicit)
+        for e in range(n):
+            cp[e] = T[e] + ca[e] * (v[e + 1] - v[e])
+            dp[e] = Q[e] + ct[e] * (w[e] - w[e + 1])
+        if not free:
+            hook += cp[0]
+            qtop += dp[0]
+        # predicted velocities from the element forces and loads (no friction)
+        for i in range(i0, n + 1):
+            fa = p[i]
+            mt = 0.0
+            mi = m[i]
+            if i > 0:
+                fa -= cp[i - 1]
+                mt += dp[i - 1]
+                if i < n:
+                    tn = 0.5 * (T[i - 1] + T[i])
+                else:
+                    tn = 0.5 * (T[i - 1] - wbit)
+            else:
+                tn = T[0]
+            if i < n:
+                fa += cp[i]
+                mt -= dp[i]
+            else:
+                fa -= wbit
+            if i == 0:   # slack hook: the block rests on the string
+                fa += w_block
+                mi += m_block
+            mm[i] = mi
+            x = math.hypot(An[i] - tn * kR[i], Ab[i])
+            if x > xmax:
+                xmax = x
+            nn[i] = x * ln[i]
+            va[i] = v[i] + h * fa / mi
+            wa[i] = w[i] + h * mt / J[i]
+        # wall friction: discrete Karnopp (stick if the holding force is within the static capacity)
+        stuck = 0
+        for i in range(i0, n + 1):
+            mi = mm[i]
+            ri = r[i]
+            ji = J[i]
+            vp = va[i]
+            wp = wa[i]
+            need_a = mi * vp / h
+            need_t = ji * wp / (h * ri)
+            cap = mu[i] * ratio * nn[i]
+            if math.hypot(need_a, need_t) <= cap:
+                v[i] = 0.0
+                w[i] = 0.0
+                stuck += 1
+            else:
+                sa = vp
+                stt = wp * ri
+                sp = math.hypot(sa, stt)
+                mk = mu[i]
+                if v_s > 0.0:
+                    mk = mu[i] * (1.0 + (ratio - 1.0) * math.exp(-sp / v_s))
+                fm = mk * nn[i]
+                vn = vp - h * fm * (sa / sp) / mi
+                wn = wp - h * fm * (stt / sp) * ri / ji
+                if vn * vp < 0.0:
+                    vn = 0.0
+                if wn * wp < 0.0:
+                    wn = 0.0
+                v[i] = vn
+                w[i] = wn
+        # bit torque: rock (Coulomb, TOB = W a / (2 zeta)) plus the external input, opposing rotation
+        tb = tobc * wrock + abs(tob_ext)
+        tbit = 0.0
+        if tb > 0.0:
+            dw = h * tb / J[n]
+            if abs(w[n]) <= dw:
+                tbit = J[n] * w[n] / h + 0.0
+                w[n] = 0.0
+            else:
+                tbit = tb if w[n] > 0.0 else -tb
+                w[n] -= dw if w[n] > 0.0 else -dw
+        if free and v_top < v[0]:
+            st[S_FREE] = 0.0            # the block lifts off relative to the string top: the hook takes load
+        # element forces from the new velocities
+        for e in range(n):
+            T[e] += h * ka[e] * (v[e + 1] - v[e])
+            Q[e] += h * kt[e] * (w[e] - w[e + 1])
+        # drilling and bit position
+        rop = 0.0
+        if wrock > 0.0 and w[n] > 0.0:
+            rop = wrock * cut * w[n] / two_pi
+            st[S_H] = H + h * rop
+        st[S_L] = L + h * v[n]
+        if (not free) and hook + w_block < 0.0:
+            st[S_FREE] = 1.0            # the hook would have to push: it goes slack
+        brpm = w[n] * rpm_per_rad_s
+        if brpm < out[O_RPM_MIN]:
+            out[O_RPM_MIN] = brpm
+        if brpm > out[O_RPM_MAX]:
+            out[O_RPM_MAX] = brpm
+        out[O_RPM_SUM] += brpm
+        out[O_N] += 1.0
+    if st[S_FREE] > 0.5:
+        hook = -w_block
+        qtop = Q[0]
+    out[O_WOB] = wrock
+    out[O_TOB] = tbit
+    out[O_HOOK] = hook
+    out[O_TORQUE] = qtop
+    out[O_XMAX] = xmax
+    out[O_ROP] = rop
+    out[O_STUCK] = stuck

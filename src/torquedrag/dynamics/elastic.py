@@ -51,6 +51,8 @@ from .stepper import MAX_RPM, OPERATION_CODES, StepOutputs, StepperParams, _chec
 POISSON = 0.3
 #: the node coefficients are re-evaluated when the bit has moved this far [m] (weight error w x 0.25 m)
 GEOMETRY_TOLERANCE_m = 0.25
+#: the stick-slip severity is 0 when the mean bit speed over the window is below this [1/min]
+MIN_MEAN_RPM = 1.0
 #: operation code of a string sitting on bottom with the bit turning (drilling) [see OPERATION_CODES]
 
 
@@ -489,13 +491,13 @@ class ElasticString:
             self._wsum -= s_; self._wcnt -= c_
 
     def severity(self) -> float:
-        """Stick-slip severity (max - min) / mean of the bit rpm over the window [1] (0 when the mean is ~0)."""
+        """Stick-slip severity (max - min) / mean of the bit rpm over the window [1] (0 below a 1 rpm mean)."""
         if not self._window:
             return 0.0
         lo = min(self._wmin)
         hi = max(self._wmax)
         mean = self._wsum / max(self._wcnt, 1.0)
-        if abs(mean) < 1e-3:
+        if abs(mean) < MIN_MEAN_RPM:   # no rotation to speak of
             return 0.0
         return float((hi - lo) / abs(mean))
 

@@ -15,6 +15,7 @@ the machine and its load (printed with the results).
 from __future__ import annotations
 
 import argparse
+import math
 import json
 import os
 import platform
@@ -257,6 +258,28 @@ def bench_sweep(tab: Table, quick: bool, prep, bl: Baseline, out: dict):
             t_ref, goal="< 2 s", note="includes dask's task overhead")
 
 
+def bench_elastic(tab: Table, quick: bool, prep, out: dict):
+    """The elastic string in time (torquedrag.dynamics.ElasticString, what the TorqueDrag FMU runs by default):
+    a trip on the paper's 9.2 km well at dt = 0.1 s communication steps, 50 elements (~184 m), symplectic
+    Euler with the sub-step its stability limit needs, Karnopp friction; pull at 0.3 m/s with 60 rpm."""
+    from torquedrag.dynamics import ElasticParams, ElasticString
+
+    sim_s = 360.0 if quick else 3600.0
+    es = ElasticString(prep, elastic=ElasticParams(elements=50), bit_depth_m=prep.grid.total_md_m)
+    es.step(0.1, 0.3, 60.0)                      # compile / load the kernel
+    n_sub = math.ceil(0.1 / es.time_step_s)
+    t0 = time.perf_counter()
+    for _ in range(int(round(sim_s / 0.1))):
+        es.step(0.1, 0.3, 60.0)
+    wall = time.perf_counter() - t0
+    rtf = sim_s / wall
+    out["elastic_trip"] = {"simulated_s": sim_s, "wall_s": wall, "real_time_factor": rtf, "elements": 50,
+                           "substeps_per_step": n_sub, "substep_s": es.time_step_s}
+    tab.add(f"{sim_s / 3600:g} h trip at dt 0.1 s, elastic string (50 elements, {n_sub} symplectic-Euler "
+            f"sub-steps of {es.time_step_s * 1e3:.2f} ms per step), paper well", wall, goal=">= 100x real time",
+            note=f"{rtf:.0f}x real time")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="short run (fewer repeats, a 6-minute trip)")
@@ -283,6 +306,7 @@ def main(argv=None) -> int:
         tmp = Path(tmpd)
         bench_start(tab, args.quick, out)
         bench_solves(tab, args.quick, prep, bl, out)
+        bench_elastic(tab, args.quick, prep, out)
         fmu_dir = None
         if not args.no_fmu:
             fmu_dir = bench_fmu(tab, args.quick, prep, bl, out, tmp)

@@ -17,6 +17,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from dataclasses import replace
+
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -207,6 +209,8 @@ def test_vertical_hole_wiring_closed_form(fmu_dir, tmp_path):
     (tmp_path / "v.csv").write_text(f"md_m,inc_deg,azi_deg\n0,0,0\n{L_V / 2:g},0,0\n{L_V:g},0,0\n")
     p = _scenario(tmp_path, """[cosim]
 dt_s = 0.1
+[cosim.torque_drag]
+string_dynamics = "quasi_static"
 [[cosim.schedule]]
 duration_s = 1.0
 block_velocity_m_per_s = 0.0
@@ -237,6 +241,8 @@ def test_paper_well_steady_state_matches_solve(fmu_dir, tmp_path):
     # (block velocity and rpm at t_{k-1}); same scenario, grid and friction -> equal to ~1e-9
     p = _scenario(tmp_path, """[cosim]
 dt_s = 0.1
+[cosim.torque_drag]
+string_dynamics = "quasi_static"
 [[cosim.schedule]]
 duration_s = 3.0
 block_velocity_m_per_s = 0.0
@@ -270,6 +276,7 @@ def test_parameter_overrides_reach_the_fmus(fmu_dir, tmp_path):
 dt_s = 0.1
 [cosim.torque_drag]
 friction_factor = 0.0
+string_dynamics = "quasi_static"
 [cosim.top_drive]
 max_torque_Nm = 30000.0
 [[cosim.schedule]]
@@ -315,7 +322,17 @@ rpm = 0.0
 def test_trip_out_scenario_completes(fmu_dir):
     # one stand: 70 s at 0.4 m/s = 28 m by hand (less the drawworks' start-up lag, ~0.1 m), then
     # 12 m back down at 0.3 m/s; the default rig (4.45 MN, 50 kN.m) follows without a lock-up
-    res = _run(COSIM / "trip_out.toml", fmu_dir)
+    sc = td.load_scenario(COSIM / "trip_out.toml")
+    elastic = _run(COSIM / "trip_out.toml", fmu_dir)       # the default: the elastic string
+    assert elastic.summary["status"] == "completed" and not elastic.locked_up
+    # the bit follows the block less the change of stretch: pick-up stretches the string
+    moved = elastic["bit_depth_m"][0] - elastic["bit_depth_m"].min()
+    assert 27.7 - 3.0 < moved < 28.0
+    spec = load_cosim(sc)
+    spec = replace(spec, torque_drag={**spec.torque_drag, "string_dynamics": "quasi_static"})
+    from torquedrag.cosim.master import run_cosim
+
+    res = run_cosim(sc, spec, fmu_dir=fmu_dir)
     s = res.summary
     assert s["locked_up"] is False and s["status"] == "completed" and "end of schedule" in s["stop_reason"]
     assert s["final_time_s"] == pytest.approx(150.0)
@@ -332,17 +349,76 @@ def test_trip_out_scenario_completes(fmu_dir):
 
 @pytest.mark.integration
 def test_deadlock_scenario_locks_up(fmu_dir):
-    # pick-up without rotation needs ~1.88 MN at TD; the drawworks gives 1.5 MN: the command starts
-    # at t = 3.0 s, the block is slow from the first point after it (3.1 s), hold 2 s -> 5.1 s
+    # pick-up without rotation needs ~1.88 MN at TD (quasi-static demand); the drawworks gives 1.5 MN of line
+    # pull. The elastic string stretches as the block rises (friction mobilises from the top), the drive
+    # saturates at 1.5 MN and the block stalls: the hook carries what the drive and the block's inertia
+    # give it, never the 1.88 MN demand of a string that does not move; then it holds that load exactly.
     res = _run(COSIM / "deadlock.toml", fmu_dir)
     s = res.summary
     assert s["locked_up"] is True and s["status"] == "locked_up"
     assert "drawworks stalled" in s["stop_reason"] and "+0.3 m/s command" in s["stop_reason"]
-    assert s["lock_up_time_s"] == pytest.approx(5.1, abs=1e-9) and s["final_time_s"] == s["lock_up_time_s"]
-    assert s["max_hookload_N"] > 1.5e6                             # the string asks more than the drive gives
+    assert s["final_time_s"] == s["lock_up_time_s"]
     assert res["drawworks_force_N"].max() <= 1.5e6 * (1 + 1e-12)
+    demand = td.solve(td.load_scenario(COSIM / "deadlock.toml"), operation="trip_out", axial_velocity_m_per_s=0.3,
+                      rpm=0.0, profiles=False).hookload_N
+    assert demand > 1.85e6
+    # the peak above the line pull is the drum and block inertia (2.2e6 kg reflected) stopping on the
+    # string: <= v_block sqrt(k m) with the block below 0.12 m/s and the string's ~2.6e5 N/m at the top
+    assert 1.5e6 < s["max_hookload_N"] <= 1.07 * 1.5e6
+    stalled = res["block_velocity_m_per_s"] == 0.0
+    held = res["hookload_N"][stalled][-10:]
+    assert np.ptp(held) < 1e-6 * held.mean()                           # a stalled string holds its load
     assert abs(s["bit_depth_end_m"] - s["bit_depth_start_m"]) < 0.1   # it did not pull the stand
     assert any("LOCK-UP" in text for _, _, text in res.events)
+
+
+@pytest.mark.integration
+def test_tag_bottom_and_drill_ahead_scenario(fmu_dir):
+    # tag_bottom.toml: 5 m off bottom at 60 rpm, lower at 0.05 m/s: the bit tags bottom at TD (no FMU failure,
+    # on_bottom = 1), then 300 s at 30 m/h: WOB = a zeta eps v / (rev/s) = 0.108 x 0.8 x 1e8 x 0.008333 = 72.0 kN
+    # (Detournay & Defourny cutting law) and the hole is drilled ahead by about 2.5 m
+    res = _run(COSIM / "tag_bottom.toml", fmu_dir)
+    s = res.summary
+    assert s["status"] == "completed" and not res.locked_up
+    td_m = td.prepare(td.load_scenario(COSIM / "tag_bottom.toml")).grid.total_md_m
+    on = res["on_bottom"] > 0.5
+    assert not on[0] and on[-1] and s["on_bottom_end"] is True
+    k_tag = int(np.argmax(on))
+    assert res["bit_depth_m"][k_tag] == pytest.approx(td_m, abs=0.05)
+    assert s["hole_depth_end_m"] - td_m == pytest.approx(0.008333 * 300, rel=0.15)
+    assert res["weight_on_bit_N"][-1] == pytest.approx(0.10795 * 0.8 * 1e8 * 0.008333, rel=0.05)
+    assert res["rop_m_per_s"][-1] == pytest.approx(0.008333, rel=0.05)
+
+
+@pytest.mark.integration
+@pytest.mark.parametrize("name,stick_slip", [("stick_slip", True), ("stick_slip_soft", False)])
+def test_stick_slip_scenarios(fmu_dir, name, stick_slip):
+    res = _run(COSIM / f"{name}.toml", fmu_dir)
+    assert res.summary["status"] == "completed"
+    last = res.time_s > res.time_s[-1] - 40.0
+    bit, top = res["bit_rpm"][last], res["rpm"][last]
+    if stick_slip:      # the bit stops and overshoots to ~2x the 30 rpm the quill holds
+        assert bit.min() < 1.0 and bit.max() > 1.6 * 30 and abs(top.mean() - 30) < 2
+        assert res["stick_slip_severity"][-1] > 1.5
+    else:               # soft torque: the bit turns steadily
+        assert np.ptp(bit) < 5.0 and res["stick_slip_severity"][-1] < 0.2
+
+
+def test_buckling_pick_up_and_slack_off_through_the_fmu(built_fmus):
+    # issue 13: horizontal well, bit at 3900 m off bottom, no rotation, through the built FMU (a subprocess,
+    # fmpy): pull 9 m at 0.3 m/s -> the pick-up solve within 3 %; stop 5 s; slide 20 m down at 20 m/h ->
+    # the slack-off solve at that depth and speed within 3 % (the quasi-static stepper kept the pick-up load)
+    scen = ROOT / "scenarios" / "horizontal" / "buckling.toml"
+    r = subprocess.run([sys.executable, str(ROOT / "tests" / "fmu_pickup_slackoff.py"), str(built_fmus["fmu"]),
+                        str(scen)], capture_output=True, text=True, timeout=900)
+    assert r.returncode == 0, r.stderr[-2000:]
+    out = json.loads(r.stdout.strip().splitlines()[-1])
+    prep = td.prepare(td.load_scenario(scen))
+    up = td.solve(prep, operation="trip_out", axial_velocity_m_per_s=0.3, rpm=0.0, bit_depth_m=out["pull_depth"])
+    down = td.solve(prep, operation="trip_in", axial_velocity_m_per_s=20 / 3600, rpm=0.0,
+                    bit_depth_m=out["slide_depth"])
+    assert out["pull_hook"] == pytest.approx(up.hookload_N, rel=0.03)
+    assert out["slide_hook"] == pytest.approx(down.hookload_N, rel=0.03)
 
 
 @pytest.mark.integration

@@ -68,7 +68,7 @@ class ElasticParams:
     bit_cutting_ratio: zeta of the same law [1] (W = zeta eps a d, T = eps a^2 d / 2).
     bit_radius_m: bit radius a [m]; None = half the hole diameter.
     first_mode_damping: Kelvin-Voigt damping ratio of the first fixed-free axial and torsional modes [1],
-        in [0, 0.5]; the sub-step shrinks as it grows (:attr:`ElasticString.time_step_s`).
+        in [0, 0.5] (implicit: it does not limit the sub-step).
     cfl: time step / (ds / c) [1], in (0, 0.8].
     refresh_m: the contact profile is solved again after the bit moved this far [m].
     stick_slip_window_s: window of the stick-slip severity [s].
@@ -141,10 +141,11 @@ class ElasticString:
         n = int(elastic.elements)
         self._n = n
         self._st = np.array([min(L, td), H, 0.0])
-        self._v = np.zeros(n + 1)
-        self._w = np.zeros(n + 1)
-        self._T = np.zeros(n)
-        self._Q = np.zeros(n)
+        self._sv = np.zeros((4, n + 1))       # v, w (nodes); T, Q (elements, last column unused)
+        self._v, self._w = self._sv[0], self._sv[1]
+        self._T, self._Q = self._sv[2, :n], self._sv[3, :n]
+        self._cf = np.zeros((len(kn.COEFFICIENTS), n + 1))
+        self._saved = (np.zeros((4, n + 1)), np.zeros(3))
         self._scr = np.zeros((8, n + 1))
         self._out = np.zeros(kn.N_OUT)
         self._inp = np.zeros(kn.N_INP)
@@ -213,7 +214,7 @@ class ElasticString:
                 "window": [[t, s_, c_, lo, hi] for (t, s_, c_), lo, hi in zip(self._window, self._wmin, self._wmax)]}
 
     def set_state(self, s: dict) -> None:
-        self._v[:] = s["v"]; self._w[:] = s["w"]; self._T[:] = s["T"]; self._Q[:] = s["Q"]
+        self._v[:] = s["v"]; self._w[:] = s["w"]; self._T[:] = s["T"]; self._Q[:] = s["Q"]  # views of _sv
         self._st[:] = s["st"]
         self._initialized = bool(s["init"])
         self._time_s = float(s["time"])
@@ -327,14 +328,13 @@ class ElasticString:
         beta_t = 2.0 * zeta / (math.pi * c_t / (2.0 * L))
         self._c = dict(m=m, J=J, r=r, ka=EA / ds, kt=GJ / ds, ca=beta_a * EA / ds, ct=beta_t * GJ / ds, p=p,
                        An=An_i, Ab=Ab_i, kR=kR_i, ln=ln, mu=mu)
+        for k, name in enumerate(kn.COEFFICIENTS):
+            a_ = self._c[name]
+            self._cf[k, :len(a_)] = a_
         self._EA, self._GJ, self._ds = EA, GJ, ds
-        # explicit bound with stiffness-proportional damping: h omega_max <= 2 (sqrt(1 + z^2) - z), z = beta omega_max / 2
-        bound = math.inf
-        for speed, beta in ((ca_speed.max(), beta_a), (ct_speed.max(), beta_t)):
-            om = 2.0 * speed / ds
-            z = 0.5 * beta * om
-            bound = min(bound, 2.0 / om * (math.sqrt(1.0 + z * z) - z))
-        self._h_max = self._ep.cfl * bound
+        self._flex_a, self._flex_t = ds / EA, ds / GJ
+        # explicit bound of the wave part (friction and damping are implicit): h < ds / c
+        self._h_max = self._ep.cfl * ds / max(ca_speed.max(), ct_speed.max())
         self._wave = (float(np.mean(ca_speed)), float(np.mean(ct_speed)))
         # rock contact: penalty as stiff as the last element, damped at half critical with the bit node mass
         self._k_c = float(EA[-1] / ds)
@@ -409,9 +409,7 @@ class ElasticString:
         out[:] = 0.0
         out[kn.O_RPM_MIN] = math.inf
         out[kn.O_RPM_MAX] = -math.inf
-        kn.advance(max(int(n_sub), 1) if n_sub else 0, h, self._v, self._w, self._T, self._Q, c["m"], c["J"], c["r"],
-                   c["ka"], c["kt"], c["ca"], c["ct"], c["p"], c["An"], c["Ab"], c["kR"], c["ln"], c["mu"],
-                   inp, self._st, out, self._scr)
+        kn.advance(int(n_sub), float(h), self._n, self._sv, self._cf, inp, self._st, out, self._scr)
         if n_sub == 0:
             brpm = self._w[-1] / RPM
             out[kn.O_RPM_MIN] = out[kn.O_RPM_MAX] = out[kn.O_RPM_SUM] = brpm
@@ -442,7 +440,8 @@ class ElasticString:
             raise InputError("ElasticString.step", "dt_s", dt_s, "expected a time step >= 0 s")
         if not self._initialized:
             self.initialize(0.0, 0.0)
-        saved = (self._v.copy(), self._w.copy(), self._T.copy(), self._Q.copy(), self._st.copy())
+        np.copyto(self._saved[0], self._sv)
+        np.copyto(self._saved[1], self._st)
         try:
             self._geometry()
             n_sub = math.ceil(dt / self._h_max * (1.0 - 1e-12)) if dt > 0 else 0
@@ -469,13 +468,14 @@ class ElasticString:
             if not (L > 0.0):
                 raise InputError("ElasticString.step", "bit_depth_m", L,
                                  "the bit would leave the hole: stop pulling before the bit reaches the surface")
-            if not (np.all(np.isfinite(self._T)) and np.all(np.isfinite(self._v))):
+            if not math.isfinite(float(self._sv.sum())):
                 raise SolverError("the elastic string diverged (non-finite state); reduce cfl or the element count")
             self._time_s += dt
             self._push_window(self._time_s, stats)
             out = self._collect(a, rpm, wob, tob)
         except Exception:
-            self._v[:], self._w[:], self._T[:], self._Q[:], self._st[:] = saved
+            np.copyto(self._sv, self._saved[0])
+            np.copyto(self._st, self._saved[1])
             self._geom_L = None
             raise
         self._last = out
@@ -523,8 +523,8 @@ class ElasticString:
         if tq is not None and rpm != 0 and abs(torque) > tq:
             lock, why = True, (why + "; " if why else "") + \
                 f"cannot rotate: surface torque {torque / 1e3:.2f} kN·m exceeds the top-drive limit {tq / 1e3:.2f} kN·m"
-        stretch = float(np.sum(self._T / self._EA) * self._ds)
-        twist = float(np.sum(self._Q / self._GJ) * self._ds) / (2.0 * math.pi)
+        stretch = float(np.dot(self._T, self._flex_a))
+        twist = float(np.dot(self._Q, self._flex_t)) / (2.0 * math.pi)
         return StepOutputs(hookload_N=hook, surface_torque_Nm=torque, bit_depth_m=L,
                            surface_axial_force_N=surface, max_contact_force_N_per_m=float(o[kn.O_XMAX]),
                            lock_up=lock, lock_up_reason=why, operation_code=self.operation_code(a, rpm),

@@ -12,7 +12,10 @@ forces from the new velocities):
     J_i dw_i/dt = Q_(i-1) - Q_i - f_t,i r_i
     dT_e/dt = EA/ds (v_(e+1) - v_e),    dQ_e/dt = GJ/ds (w_e - w_(e+1))
 
-plus Kelvin-Voigt damping c (v_(e+1) - v_e) in the element forces (zero in a steady motion).
+plus Kelvin-Voigt damping c (v_(e+1) - v_e) in the element forces (zero in a steady motion), applied
+after the friction step, implicitly (backward Euler, one tridiagonal solve per sub-step) on the sliding
+nodes with the stuck nodes held: a steady sliding string is left exactly as it is, a stuck node stays
+stuck, and the damping does not limit the step.
 
 Wall friction (paper Eq. 20 over the node's slip velocity (v, w r)) is integrated implicitly
 (a discrete Karnopp stick check): the friction force that would stop the node within the step is
@@ -39,10 +42,9 @@ Top: node 0 follows the block (velocity) and the top drive (spin).  When the hoo
 push (hook load < 0) the hook goes slack: node 0 becomes free, carrying the block's weight and
 mass, until the block moves up relative to it again.
 
-Stability: explicit (symplectic Euler) for the wave and damping part: lumped masses, omega_max = 2 c / ds
-(c = sqrt(EA / m)); with the stiffness-proportional damping ratio z = beta omega_max / 2 at omega_max the
-bound is h < (2 / omega_max)(sqrt(1 + z^2) - z) (= ds / c undamped); the caller uses cfl = 0.6 of it for the
-faster of the axial and torsional waves.  The friction is implicit and adds no limit.
+Stability: explicit (symplectic Euler) for the wave part, lumped masses, omega_max = 2 c / ds
+(c = sqrt(EA / m)): h < ds / c; the caller uses h = 0.6 ds / c for the faster of the axial and torsional
+waves.  The friction and the damping are implicit and add no limit.
 
 Written as plain loops over floats for numba (compiled and cached like solver/kernel.py:
 content-keyed on-disk cache; plain Python without numba).
@@ -74,6 +76,8 @@ N_ST = 3
 # layout of the output vector ``out`` (filled by :func:`advance`)
 (O_RPM_MIN, O_RPM_MAX, O_RPM_SUM, O_N, O_WOB, O_TOB, O_HOOK, O_TORQUE, O_XMAX, O_ROP, O_STUCK) = range(11)
 N_OUT = 11
+#: rows of the coefficient array of :func:`advance` (node values; element values in the first N columns)
+COEFFICIENTS = ("m", "J", "r", "ka", "kt", "ca", "ct", "p", "An", "Ab", "kR", "ln", "mu")
 
 
 def _content_keyed_cache():
@@ -138,14 +142,66 @@ def _jit(f):
 
 
 @_jit
-def advance(n_sub, h, v, w, T, Q, m, J, r, ka, kt, ca, ct, p, An, Ab, kR, ln, mu, inp, st, out, scr):
+def _damp(x, m, c, h, i0, n, x0, stuck, cp, dp):
+    """Implicit (backward Euler) Kelvin-Voigt damping of the node velocities x after friction, in place.
+
+    Solves (m_i / h) y_i - c_(i-1) (y_(i-1) - y_i) - c_i (y_(i+1) - y_i) = (m_i / h) x_i for the sliding
+    nodes i0..n; stuck nodes (stuck[i] = 1) stay at 0 and node 0, when prescribed (i0 = 1), at x0; the bit
+    end is free.  Thomas algorithm; unconditionally stable; zero for a uniform velocity.
+    """
+    for i in range(i0, n + 1):
+        lo = c[i - 1] if i > 0 else 0.0
+        up = c[i] if i < n else 0.0
+        if stuck[i] > 0.5:
+            b, a_, cu, rhs = 1.0, 0.0, 0.0, 0.0
+        else:
+            b = m[i] / h + lo + up
+            a_ = -lo
+            cu = -up
+            rhs = m[i] / h * x[i]
+            if i == i0:
+                if i0 == 1:
+                    rhs += lo * x0
+                a_ = 0.0
+        if i == i0:
+            cp[i] = cu / b
+            dp[i] = rhs / b
+        else:
+            den = b - a_ * cp[i - 1]
+            cp[i] = cu / den
+            dp[i] = (rhs - a_ * dp[i - 1]) / den
+    x[n] = dp[n]
+    for i in range(n - 1, i0 - 1, -1):
+        x[i] = dp[i] - cp[i] * x[i + 1]
+
+
+@_jit
+def advance(n_sub, h, n, sv, cf, inp, st, out, scr):
     """Advance the string by ``n_sub`` sub-steps of ``h`` [s] with the inputs ``inp`` held (module docstring).
 
-    Arrays are updated in place: v, w (N+1 nodes), T, Q (N elements), st (state), out (outputs over the
-    call: bit rpm min/max/sum and count, last WOB, TOB, hook force [N, without block weight], surface
-    torque, largest contact force, ROP, number of stuck nodes); scr is scratch, shape (8, N+1).
+    ``n`` elements; ``sv`` (4, n+1): node velocity v, spin w, element tension T and torque Q (the last
+    column of T, Q unused), updated in place; ``cf`` (13, n+1): the coefficients in the order of
+    :data:`COEFFICIENTS`; st (state), out (outputs over the call: bit rpm min/max/sum and count, last
+    WOB, TOB, hook force [N, without block weight], surface torque, largest contact force, ROP, number
+    of stuck nodes); scr is scratch, shape (8, n+1).  Few arguments: each costs dispatch time.
     """
-    n = T.shape[0]
+    v = sv[0]
+    w = sv[1]
+    T = sv[2]
+    Q = sv[3]
+    m = cf[0]
+    J = cf[1]
+    r = cf[2]
+    ka = cf[3]
+    kt = cf[4]
+    ca = cf[5]
+    ct = cf[6]
+    p = cf[7]
+    An = cf[8]
+    Ab = cf[9]
+    kR = cf[10]
+    ln = cf[11]
+    mu = cf[12]
     two_pi = 2.0 * math.pi
     v_top = inp[I_V_TOP]
     w_top = inp[I_W_TOP]
@@ -162,10 +218,10 @@ def advance(n_sub, h, v, w, T, Q, m, J, r, ka, kt, ca, ct, p, An, Ab, kR, ln, mu
     rpm_per_rad_s = 60.0 / two_pi
     va = scr[0]
     wa = scr[1]
-    nn = scr[2]
     mm = scr[3]
     cp = scr[4]
     dp = scr[5]
+    sk = scr[6]
     hook = 0.0
     qtop = 0.0
     wrock = 0.0
@@ -190,15 +246,16 @@ def advance(n_sub, h, v, w, T, Q, m, J, r, ka, kt, ca, ct, p, An, Ab, kR, ln, mu
         wbit = wrock + wob_ext
         xmax = 0.0
         i0 = 0 if free else 1
+        fa0 = 0.0
+        ft0 = 0.0
         # node 0 (prescribed): friction of its half element, for the hook force and surface torque
         if not free:
-            x0 = math.hypot(An[0] - T[0] * kR[0], Ab[0])
+            dn = An[0] - T[0] * kR[0]
+            x0 = math.sqrt(dn * dn + Ab[0] * Ab[0])
             xmax = x0
             sa = v[0]
             stt = w[0] * r[0]
-            sp = math.hypot(sa, stt)
-            fa0 = 0.0
-            ft0 = 0.0
+            sp = math.sqrt(sa * sa + stt * stt)
             if sp > 0.0:
                 mk = mu[0]
                 if v_s > 0.0:
@@ -206,23 +263,16 @@ def advance(n_sub, h, v, w, T, Q, m, J, r, ka, kt, ca, ct, p, An, Ab, kR, ln, mu
                 fm = mk * x0 * ln[0]
                 fa0 = fm * sa / sp
                 ft0 = fm * stt / sp
-            hook = p[0] - fa0
-            qtop = ft0 * r[0]
-        # element forces with the old velocities: tension + Kelvin-Voigt damping (explicit)
-        for e in range(n):
-            cp[e] = T[e] + ca[e] * (v[e + 1] - v[e])
-            dp[e] = Q[e] + ct[e] * (w[e] - w[e + 1])
-        if not free:
-            hook += cp[0]
-            qtop += dp[0]
-        # predicted velocities from the element forces and loads (no friction)
+        # predicted velocities from the elastic forces and loads, then wall friction: a discrete Karnopp
+        # step (stick if the force that holds the node within the step is within the static capacity)
+        stuck = 0
         for i in range(i0, n + 1):
             fa = p[i]
             mt = 0.0
             mi = m[i]
             if i > 0:
-                fa -= cp[i - 1]
-                mt += dp[i - 1]
+                fa -= T[i - 1]
+                mt += Q[i - 1]
                 if i < n:
                     tn = 0.5 * (T[i - 1] + T[i])
                 else:
@@ -230,62 +280,70 @@ def advance(n_sub, h, v, w, T, Q, m, J, r, ka, kt, ca, ct, p, An, Ab, kR, ln, mu
             else:
                 tn = T[0]
             if i < n:
-                fa += cp[i]
-                mt -= dp[i]
+                fa += T[i]
+                mt -= Q[i]
             else:
                 fa -= wbit
             if i == 0:   # slack hook: the block rests on the string
                 fa += w_block
                 mi += m_block
             mm[i] = mi
-            x = math.hypot(An[i] - tn * kR[i], Ab[i])
+            dn = An[i] - tn * kR[i]
+            x = math.sqrt(dn * dn + Ab[i] * Ab[i])
             if x > xmax:
                 xmax = x
-            nn[i] = x * ln[i]
-            va[i] = v[i] + h * fa / mi
-            wa[i] = w[i] + h * mt / J[i]
-        # wall friction: discrete Karnopp (stick if the holding force is within the static capacity)
-        stuck = 0
-        for i in range(i0, n + 1):
-            mi = mm[i]
             ri = r[i]
             ji = J[i]
-            vp = va[i]
-            wp = wa[i]
+            vp = v[i] + h * fa / mi
+            wp = w[i] + h * mt / ji
             need_a = mi * vp / h
             need_t = ji * wp / (h * ri)
-            cap = mu[i] * ratio * nn[i]
-            if math.hypot(need_a, need_t) <= cap:
-                v[i] = 0.0
-                w[i] = 0.0
+            cap = mu[i] * ratio * x * ln[i]
+            if need_a * need_a + need_t * need_t <= cap * cap:
+                va[i] = 0.0
+                wa[i] = 0.0
+                sk[i] = 1.0
                 stuck += 1
             else:
-                sa = vp
+                sk[i] = 0.0
                 stt = wp * ri
-                sp = math.hypot(sa, stt)
+                sp = math.sqrt(vp * vp + stt * stt)
                 mk = mu[i]
                 if v_s > 0.0:
                     mk = mu[i] * (1.0 + (ratio - 1.0) * math.exp(-sp / v_s))
-                fm = mk * nn[i]
-                vn = vp - h * fm * (sa / sp) / mi
-                wn = wp - h * fm * (stt / sp) * ri / ji
+                fm = mk * x * ln[i] / sp
+                vn = vp - h * fm * vp / mi
+                wn = wp - h * fm * stt * ri / ji
                 if vn * vp < 0.0:
                     vn = 0.0
                 if wn * wp < 0.0:
                     wn = 0.0
-                v[i] = vn
-                w[i] = wn
+                va[i] = vn
+                wa[i] = wn
         # bit torque: rock (Coulomb, TOB = W a / (2 zeta)) plus the external input, opposing rotation
         tb = tobc * wrock + abs(tob_ext)
         tbit = 0.0
-        if tb > 0.0:
+        if tb > 0.0 and sk[n] < 0.5:
             dw = h * tb / J[n]
-            if abs(w[n]) <= dw:
-                tbit = J[n] * w[n] / h + 0.0
-                w[n] = 0.0
+            if abs(wa[n]) <= dw:
+                tbit = J[n] * wa[n] / h + 0.0
+                wa[n] = 0.0
             else:
-                tbit = tb if w[n] > 0.0 else -tb
-                w[n] -= dw if w[n] > 0.0 else -dw
+                tbit = tb if wa[n] > 0.0 else -tb
+                wa[n] -= dw if wa[n] > 0.0 else -dw
+        # implicit Kelvin-Voigt damping of the sliding nodes (stuck nodes held, top prescribed)
+        _damp(va, mm, ca, h, i0, n, v_top, sk, cp, dp)
+        sk0 = sk[0]
+        if i0 == 1:
+            sk[0] = 1.0
+        _damp(wa, J, ct, h, 1, n, w_top, sk, cp, dp)
+        sk[0] = sk0
+        for i in range(i0, n + 1):
+            v[i] = va[i]
+            w[i] = wa[i]
+        if not free:   # hook force and surface torque with the new velocities (damping as in _damp)
+            hook = T[0] + ca[0] * (v[1] - v[0]) + p[0] - fa0
+            qtop = Q[0] + ct[0] * (w[0] - w[1]) + ft0 * r[0]
         if free and v_top < v[0]:
             st[S_FREE] = 0.0            # the block lifts off relative to the string top: the hook takes load
         # element forces from the new velocities

@@ -38,6 +38,11 @@ SCALARS: dict[str, tuple[str, str, float, tuple[int, int, int]]] = {
     "block_position_m": ("rig/block_position", "block position [m] (+ up)", 1.0, (188, 189, 34)),
     "rpm": ("rig/rpm", "top drive [rpm]", 1.0, (23, 190, 207)),
     "rpm_command": ("rig/rpm_command", "command [rpm]", 1.0, (170, 170, 170)),
+    # the elastic string (torquedrag.dynamics.elastic): the bit's own speed, stretch, bit loads
+    "bit_rpm": ("rig/bit_rpm", "bit [rpm]", 1.0, (214, 39, 40)),
+    "string_stretch_m": ("string/stretch", "stretch [m]", 1.0, (140, 86, 75)),
+    "weight_on_bit_N": ("string/weight_on_bit", "WOB [kN]", 1e-3, (127, 127, 127)),
+    "stick_slip_severity": ("string/stick_slip_severity", "stick-slip severity [1]", 1.0, (227, 119, 194)),
     "drawworks_force_N": ("rig/drawworks_force", "drawworks force at hook [kN]", 1e-3, (255, 187, 120)),
     "drawworks_power_W": ("rig/drawworks_power", "drawworks power [kW]", 1e-3, (255, 187, 120)),
     "drawworks_stalled": ("rig/drawworks_stalled", "drawworks stalled [0/1]", 1.0, (200, 0, 0)),
@@ -118,7 +123,7 @@ def blueprint(*, start_time_s: float | None = None, end_time_s: float | None = N
         series("Surface torque [kN.m]", ["surface/torque"] + (["rig/top_drive_torque_limit"]
                                                               if show_torque_limit else []), legend=show_torque_limit),
         series("Block velocity [m/s] (+ up)", ["rig/block_velocity", "rig/block_velocity_command"]),
-        series("Top drive speed [rpm]", ["rig/rpm", "rig/rpm_command"]),
+        series("Top drive and bit speed [rpm]", ["rig/rpm", "rig/rpm_command", "rig/bit_rpm"]),
         series("Bit depth [m MD]", ["string/bit_depth"], legend=False),
         row_shares=[1.5, 1.1, 1.0, 0.9, 0.8],
     )

@@ -299,15 +299,15 @@ def advance(n_sub, h, n, sv, cf, inp, st, out, scr):
             need_a = mi * vp / h
             need_t = ji * wp / (h * ri)
             cap = mu[i] * ratio * x * ln[i]
-            if need_a * need_a + need_t * need_t <= cap * cap:
+            stt = wp * ri
+            sp = math.sqrt(vp * vp + stt * stt)
+            if need_a * need_a + need_t * need_t <= cap * cap or sp < 1e-14:   # (1e-14 m/s: at rest)
                 va[i] = 0.0
                 wa[i] = 0.0
                 sk[i] = 1.0
                 stuck += 1
             else:
                 sk[i] = 0.0
-                stt = wp * ri
-                sp = math.sqrt(vp * vp + stt * stt)
                 mk = mu[i]
                 if v_s > 0.0:
                     mk = mu[i] * (1.0 + (ratio - 1.0) * math.exp(-sp / v_s))

@@ -268,16 +268,18 @@ def bench_elastic(tab: Table, quick: bool, prep, out: dict):
     es = ElasticString(prep, elastic=ElasticParams(elements=50), bit_depth_m=prep.grid.total_md_m)
     es.step(0.1, 0.3, 60.0)                      # compile / load the kernel
     n_sub = math.ceil(0.1 / es.time_step_s)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     for _ in range(int(round(sim_s / 0.1))):
         es.step(0.1, 0.3, 60.0)
-    wall = time.perf_counter() - t0
-    rtf = sim_s / wall
-    out["elastic_trip"] = {"simulated_s": sim_s, "wall_s": wall, "real_time_factor": rtf, "elements": 50,
-                           "substeps_per_step": n_sub, "substep_s": es.time_step_s}
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    rtf, rtf_cpu = sim_s / wall, sim_s / cpu
+    out["elastic_trip"] = {"simulated_s": sim_s, "wall_s": wall, "cpu_s": cpu, "real_time_factor": rtf,
+                           "real_time_factor_cpu": rtf_cpu, "elements": 50, "substeps_per_step": n_sub,
+                           "substep_s": es.time_step_s}
     tab.add(f"{sim_s / 3600:g} h trip at dt 0.1 s, elastic string (50 elements, {n_sub} symplectic-Euler "
-            f"sub-steps of {es.time_step_s * 1e3:.2f} ms per step), paper well", wall, goal=">= 100x real time",
-            note=f"{rtf:.0f}x real time")
+            f"sub-steps of {es.time_step_s * 1e3:.1f} ms per step, implicit friction and damping), paper well",
+            wall, goal=">= 100x real time",
+            note=f"{rtf:.0f}x real time (wall), {rtf_cpu:.0f}x on process CPU time (a loaded machine shows the difference)")
 
 
 def main(argv=None) -> int:

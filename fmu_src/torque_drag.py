@@ -43,9 +43,10 @@ _INT_OUTPUTS = (
 # Registered after every variable above, so the value references above do not change.
 # name -> (type, start, description); Real parameters are fixed (set before initialisation).
 _DYN_PARAMETERS = (
-    ("string_dynamics", "String", "elastic",
-     "String model in time: 'elastic' (axial stretch and torsional wind-up, static/kinetic wall friction, "
-     "bit on or off bottom) or 'quasi_static' (the T&D solve at each step) [1]"),
+    ("string_dynamics", "String", "quasi_static",
+     "String model in time: 'quasi_static' (the T&D solve at each step; default) or 'elastic' (axial stretch "
+     "and torsional wind-up, static/kinetic wall friction, bit tags bottom and drills; torquedrag cosim's "
+     "default) [1]"),
     ("elements", "Integer", 50, "Elastic string: number of elements along the string in hole, 4..2000 [1]"),
     ("static_friction_ratio", "Real", 1.0,
      "Elastic string: static / kinetic wall friction factor, >= 1 (1 = Coulomb) [1]"),

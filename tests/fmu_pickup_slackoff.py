@@ -9,7 +9,7 @@ inp = np.array([(0.0, 0.3, 0.0, 0.0, 0.0), (t1, 0.3, 0.0, 0.0, 0.0), (t1, 0.0, 0
                 (t2, v_slide, 0.0, 0.0, 0.0), (t3, v_slide, 0.0, 0.0, 0.0)],
                dtype=[("time", float), ("axial_velocity", float), ("rpm", float), ("weight_on_bit", float), ("torque_on_bit", float)])
 res = simulate_fmu(fmu, stop_time=t3, step_size=0.1, output_interval=0.1, input=inp,
-                   start_values={"scenario_file": scen, "initial_bit_depth": 3900.0},
+                   start_values={"scenario_file": scen, "initial_bit_depth": 3900.0, "string_dynamics": "elastic"},
                    output=["hookload", "bit_depth", "string_stretch", "lock_up", "on_bottom"])
 k0 = 0
 import json

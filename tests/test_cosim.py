@@ -395,7 +395,7 @@ def test_tag_bottom_and_drill_ahead_scenario(fmu_dir):
 def test_stick_slip_scenarios(fmu_dir, name, stick_slip):
     res = _run(COSIM / f"{name}.toml", fmu_dir)
     assert res.summary["status"] == "completed"
-    last = res.time_s > res.time_s[-1] - 40.0
+    last = res.time_s > res.time_s[-1] - 20.0
     bit, top = res["bit_rpm"][last], res["rpm"][last]
     if stick_slip:      # the bit stops and overshoots to ~2x the 30 rpm the quill holds
         assert bit.min() < 1.0 and bit.max() > 1.6 * 30 and abs(top.mean() - 30) < 2
@@ -476,7 +476,7 @@ def test_cli_json_last_line(fmu_dir):
     for key in ("locked_up", "stop_reason", "final_time_s", "max_hookload_N", "max_surface_torque_Nm",
                 "bit_depth_start_m", "bit_depth_end_m"):
         assert key in d
-    assert d["locked_up"] is True and d["final_time_s"] == pytest.approx(5.1)
+    assert d["locked_up"] is True and d["final_time_s"] == pytest.approx(11.5)   # elastic string (docs/cosim.md)
     assert "\r" not in r.stderr                                     # no progress bar when not a tty
 
 

@@ -111,6 +111,8 @@ def short_run(fmu_dir, tmp_path_factory):
     p = write_paper_cosim_scenario(folder / "short.toml", """[cosim]
 dt_s = 0.1
 profile_interval_s = 1.0
+[cosim.torque_drag]
+string_dynamics = "quasi_static"   # the recorded profiles are quasi-static solves at the FMU's state
 [[cosim.schedule]]
 label = "rotate"
 duration_s = 2.0

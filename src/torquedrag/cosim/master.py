@@ -83,6 +83,9 @@ SERIES = (
 )
 #: TorqueDrag parameter that receives the absolute path of the scenario file
 SCENARIO_PARAMETER = "scenario_file"
+#: TorqueDrag parameters the master sets unless [cosim.torque_drag] does: co-simulation runs the string in
+#: time (the FMU's own default, for standalone use with WOB/TOB inputs, is the quasi-static stepper)
+COSIM_DEFAULTS = {"string_dynamics": "elastic"}
 
 
 class CosimFailure(TorqueDragError):
@@ -595,6 +598,9 @@ def run_cosim(scenario: Scenario, spec: CosimSpec | None = None, *, fmu_dir=None
         scen_file = str(Path(scenario.path).resolve())
         if td.has(SCENARIO_PARAMETER, "parameter") and SCENARIO_PARAMETER not in spec.torque_drag:
             overrides[TORQUE_DRAG].append(_coerce_parameter(td, SCENARIO_PARAMETER, where, scen_file))
+        for key, value in COSIM_DEFAULTS.items():
+            if td.has(key, "parameter") and key not in spec.torque_drag:
+                overrides[TORQUE_DRAG].append(_coerce_parameter(td, key, where, value))
         for table, role in PARAMETER_TABLES.items():
             for key, value in getattr(spec, table).items():
                 overrides[role].append(_coerce_parameter(fmus[role], key, where, value))

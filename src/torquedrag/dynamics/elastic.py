@@ -149,6 +149,7 @@ class ElasticString:
         self._scr = np.zeros((8, n + 1))
         self._out = np.zeros(kn.N_OUT)
         self._inp = np.zeros(kn.N_INP)
+        self._inp_key = None
         self._ref_L = None
         self._geom_L = None
         self._initialized = False
@@ -218,6 +219,7 @@ class ElasticString:
         self._st[:] = s["st"]
         self._initialized = bool(s["init"])
         self._time_s = float(s["time"])
+        self._inp_key = None
         self._window, self._wmin, self._wmax = deque(), deque(), deque()
         self._wsum = self._wcnt = 0.0
         for t, s_, c_, lo, hi in s["window"]:
@@ -390,7 +392,22 @@ class ElasticString:
         return self._last
 
     def _run(self, n_sub: int, h: float, a: float, rpm: float, wob: float, tob: float) -> None:
-        c = self._c
+        key = (a, rpm, wob, tob, self._geom_L, self._params)
+        if key != self._inp_key:
+            self._set_inputs(a, rpm, wob, tob)
+            self._inp_key = key
+        out = self._out
+        out[:] = 0.0
+        out[kn.O_RPM_MIN] = math.inf
+        out[kn.O_RPM_MAX] = -math.inf
+        kn.advance(int(n_sub), float(h), self._n, self._sv, self._cf, self._inp, self._st, out, self._scr)
+        if n_sub == 0:
+            brpm = self._w[-1] / RPM
+            out[kn.O_RPM_MIN] = out[kn.O_RPM_MAX] = out[kn.O_RPM_SUM] = brpm
+            out[kn.O_N] = 1.0
+            self._static_outputs()
+
+    def _set_inputs(self, a: float, rpm: float, wob: float, tob: float) -> None:
         inp = self._inp
         inp[kn.I_V_TOP] = -a
         inp[kn.I_W_TOP] = rpm * RPM
@@ -405,16 +422,6 @@ class ElasticString:
         eps, zeta = self._ep.rock_specific_energy_Pa, self._ep.bit_cutting_ratio
         inp[kn.I_CUT] = 1.0 / (self._bit_r * zeta * eps)
         inp[kn.I_TOBC] = self._bit_r / (2.0 * zeta)
-        out = self._out
-        out[:] = 0.0
-        out[kn.O_RPM_MIN] = math.inf
-        out[kn.O_RPM_MAX] = -math.inf
-        kn.advance(int(n_sub), float(h), self._n, self._sv, self._cf, inp, self._st, out, self._scr)
-        if n_sub == 0:
-            brpm = self._w[-1] / RPM
-            out[kn.O_RPM_MIN] = out[kn.O_RPM_MAX] = out[kn.O_RPM_SUM] = brpm
-            out[kn.O_N] = 1.0
-            self._static_outputs()
 
     def _static_outputs(self) -> None:
         """Hook force and surface torque of the current state without stepping (at t = 0)."""

@@ -4,8 +4,12 @@ import sys, numpy as np
 from fmpy import simulate_fmu
 fmu = sys.argv[1]; scen = sys.argv[2]
 v_slide = -20.0 / 3600.0
-t1, t2, t3 = 30.0, 35.0, 35.0 + 20.0 / abs(v_slide)
-inp = np.array([(0.0, 0.3, 0.0, 0.0, 0.0), (t1, 0.3, 0.0, 0.0, 0.0), (t1, 0.0, 0.0, 0.0, 0.0), (t2, 0.0, 0.0, 0.0, 0.0),
+# 1 s at rest first: the FMU initialises the string from the quasi-static solve of the inputs at t = 0,
+# so the string starts hanging at rest (not already in the steady pick-up)
+t0 = 1.0
+t1, t2, t3 = t0 + 30.0, t0 + 35.0, t0 + 35.0 + 20.0 / abs(v_slide)
+inp = np.array([(0.0, 0.0, 0.0, 0.0, 0.0), (t0, 0.0, 0.0, 0.0, 0.0), (t0, 0.3, 0.0, 0.0, 0.0),
+                (t1, 0.3, 0.0, 0.0, 0.0), (t1, 0.0, 0.0, 0.0, 0.0), (t2, 0.0, 0.0, 0.0, 0.0),
                 (t2, v_slide, 0.0, 0.0, 0.0), (t3, v_slide, 0.0, 0.0, 0.0)],
                dtype=[("time", float), ("axial_velocity", float), ("rpm", float), ("weight_on_bit", float), ("torque_on_bit", float)])
 res = simulate_fmu(fmu, stop_time=t3, step_size=0.1, output_interval=0.1, input=inp,

@@ -419,6 +419,9 @@ def test_buckling_pick_up_and_slack_off_through_the_fmu(built_fmus):
                     bit_depth_m=out["slide_depth"])
     assert out["pull_hook"] == pytest.approx(up.hookload_N, rel=0.03)
     assert out["slide_hook"] == pytest.approx(down.hookload_N, rel=0.03)
+    # the bit follows the block less the change of stretch (bit depth vs block position)
+    assert out["pull_depth"] == pytest.approx(3900 - 9 + out["stretch"][0] - out["stretch0"], abs=0.02)
+    assert out["stretch"][0] - out["stretch0"] > 0.5                  # pick-up stretches the string ~0.73 m
 
 
 @pytest.mark.integration

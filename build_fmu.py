@@ -104,7 +104,7 @@ def stage_scenario(scenario: Path, tmp: Path) -> tuple[Path, dict, object]:
     """Copy the scenario (and what it refers to) into ``tmp/scenario``; (folder, manifest, Scenario)."""
     sys.path.insert(0, str(ROOT / "src"))
     import torquedrag
-    from torquedrag.cosim.stepper import StringStepper
+    from torquedrag.dynamics.stepper import StringStepper
     from torquedrag.fmi import parameter_starts
 
     scen_dir = tmp / "scenario"

@@ -26,11 +26,18 @@ MANIFEST = "fmu_manifest.json"
 #: - enumerations: Integer variable -> [type name, [[item, value, description], ...]] (OPERATION_CODES).
 FMI_DECLARATIONS = {
     "dependencies": {"hookload": [], "surface_torque": [], "bit_depth": [], "surface_axial_force": [],
-                     "max_contact_force": [], "lock_up": [], "operation": [], "lock_up_reason": []},
+                     "max_contact_force": [], "lock_up": [], "operation": [], "lock_up_reason": [],
+                     "bit_rpm": [], "bit_velocity": [], "string_stretch": [], "string_twist": [],
+                     "stick_slip_severity": [], "wob": [], "tob": [], "hole_depth": [], "rop": [], "on_bottom": []},
     "ranges": {"friction_factor": {"min": 0.0, "max": 2.0}, "block_weight": {"min": 0.0},
                "initial_bit_depth": {"min": 0.0, "max": "manifest:total_depth_m"}, "node_spacing": {"min": 0.0},
                "friction_memory_speed": {"min": 0.0, "max": 1.0},
-               "axial_velocity": {"min": -10.0, "max": 10.0}, "rpm": {"min": -1000.0, "max": 1000.0}},
+               "axial_velocity": {"min": -10.0, "max": 10.0}, "rpm": {"min": -1000.0, "max": 1000.0},
+               # the elastic string's parameters: the ranges torquedrag.dynamics.ElasticParams enforces
+               "elements": {"min": 4, "max": 2000}, "static_friction_ratio": {"min": 1.0, "max": 5.0},
+               "stribeck_velocity": {"min": 0.0}, "first_mode_damping": {"min": 0.0, "max": 0.5},
+               "rock_specific_energy": {"min": 0.0}, "bit_cutting_ratio": {"min": 0.0},
+               "stick_slip_window": {"min": 0.0}},
     "enumerations": {"operation": ["Operation", [
         ["static", 0, "static"], ["pulling_out", 1, "pulling out"], ["running_in", 2, "running in"],
         ["rotating", 3, "rotating (no axial motion, e.g. off bottom)"],
@@ -99,8 +106,8 @@ _DYN_REAL_OUTPUTS = (
     ("hole_depth", "Hole depth: TD, deepened by drilling [m]"),
     ("rop", "Rate of penetration [m/s]"),
 )
-_DYN_INT_OUTPUTS = (
-    ("on_bottom", "1 = the bit is on the hole bottom (tagged bottom, drilling), 0 = off bottom [1]"),
+_DYN_BOOL_OUTPUTS = (
+    ("on_bottom", "True = the bit is on the hole bottom (tagged bottom, drilling), False = off bottom [1]"),
 )
 # ====================================================================================================
 
@@ -206,9 +213,9 @@ class TorqueDrag(Fmi2Slave):
         for name, text in _DYN_REAL_OUTPUTS:
             setattr(self, name, 0.0)
             self.register_variable(Real(name, description=text, variability=Fmi2Variability.continuous, **out))
-        for name, text in _DYN_INT_OUTPUTS:
-            setattr(self, name, 0)
-            self.register_variable(Integer(name, description=text, variability=Fmi2Variability.discrete, **out))
+        for name, text in _DYN_BOOL_OUTPUTS:
+            setattr(self, name, False)
+            self.register_variable(Boolean(name, description=text, variability=Fmi2Variability.discrete, **out))
 
     def _make_string(self, sc, ds, L0):
         """The library string model selected by string_dynamics (torquedrag.dynamics.make_string)."""
@@ -234,7 +241,7 @@ class TorqueDrag(Fmi2Slave):
         self.tob = o.torque_on_bit_Nm
         self.hole_depth = o.hole_depth_m
         self.rop = o.rop_m_per_s
-        self.on_bottom = 1 if o.on_bottom else 0
+        self.on_bottom = bool(o.on_bottom)
 
     # ------------------------------------------------------------------ helpers (no physics)
     def _setter(self, name: str):

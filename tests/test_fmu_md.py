@@ -141,7 +141,7 @@ def test_total_depth_is_a_calculated_parameter_and_types_fit(mds, packed):
 
 @pytest.mark.integration
 def test_operation_enumeration_items_are_the_operation_codes(mds):
-    from torquedrag.cosim import OPERATION_CODES
+    from torquedrag.dynamics import OPERATION_CODES
 
     root = mds["TorqueDrag"]
     st = [s for s in root.find("TypeDefinitions") if s.get("name") == "Operation"]
@@ -178,7 +178,7 @@ def test_parameter_starts_are_the_packed_scenarios_values(mds, packed):
 
 @pytest.mark.integration
 def test_min_max_match_what_the_fmu_enforces(mds, packed):
-    from torquedrag.cosim import MAX_AXIAL_SPEED_m_per_s, MAX_RPM
+    from torquedrag.dynamics import MAX_AXIAL_SPEED_m_per_s, MAX_RPM
 
     sc, _ = packed
     vs = _vars(mds["TorqueDrag"])

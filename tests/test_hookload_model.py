@@ -11,7 +11,7 @@ import torquedrag as td
 from conftest import write_scenario, write_xyz
 from torquedrag.errors import InputError
 from torquedrag.field.hookload_model import (HookloadSensor, Parameter, deadline_factors, estimate_torque_offset,
-                                             fit_least_squares)
+                                             fastline_factors, fit_empty_block, fit_least_squares, signed_sheave)
 from torquedrag.field.replay import SampleModel, ScenarioSpan
 from torquedrag.field.states import StateThresholds
 
@@ -29,6 +29,86 @@ def test_deadline_factors_equal_the_line_by_line_sum(e, n):
     assert up == pytest.approx(up_ref, rel=1e-12)
     assert down == pytest.approx(down_ref, rel=1e-12)
     assert up < 1 < down  # hoisting reads low, lowering reads high
+
+
+@pytest.mark.parametrize("e,n", [(0.98, 12), (0.96, 8), (0.995, 10), (0.9, 4)])
+def test_fastline_factors_equal_the_line_by_line_sum(e, n):
+    """Same lines as the deadline test; the sensor reads n x the fast-line tension F instead (Bourgoyne et
+    al. 1986, Sect. 1.2; Luke & Juvkam-Wold 1993): hoisting reads high, lowering low, and the fast-line
+    factors are the deadline ones divided by e^n (hoisting) / times e^n (lowering)."""
+    F = 1.0
+    up_ref = n * F / sum(F * e ** k for k in range(1, n + 1))
+    down_ref = n * F / sum(F / e ** k for k in range(1, n + 1))
+    up, down = fastline_factors(e, n)
+    assert up == pytest.approx(up_ref, rel=1e-12)
+    assert down == pytest.approx(down_ref, rel=1e-12)
+    assert down < 1 < up
+    dup, ddown = deadline_factors(e, n)
+    assert up == pytest.approx(dup / e ** n, rel=1e-12) and down == pytest.approx(ddown * e ** n, rel=1e-12)
+    s = HookloadSensor(tare_N=0.0, sheave_efficiency=e, lines=n, position="fastline")
+    np.testing.assert_allclose(s.hookload([1.0, 1.0, 1.0], [1, 0, -1]), [up_ref, 1.0, down_ref], rtol=1e-12)
+
+
+def test_drag_adds_against_the_motion_and_inverts():
+    """Travelling-equipment drag D: reading = factor x (F + tare) + d x D, independent of the load."""
+    s = HookloadSensor(tare_N=600e3, drag_N=30e3)
+    np.testing.assert_allclose(s.hookload([0.0, 0.0, 0.0, 1e6], [1, 0, -1, -1]), [630e3, 600e3, 570e3, 1570e3])
+    s2 = HookloadSensor(tare_N=600e3, drag_N=30e3, sheave_efficiency=0.98, lines=12)
+    for d in (1, 0, -1):
+        assert float(s2.true_hookload(s2.hookload(1e6, d), d)) == pytest.approx(1.6e6, rel=1e-12)
+    with pytest.raises(InputError, match="position"):
+        HookloadSensor(position="crown")
+    assert signed_sheave(0.01) == ("deadline", 0.99) and signed_sheave(-0.01) == ("fastline", 0.99)
+
+
+def _empty_block(rng, sensor, n_rest=300, n_up=25, n_down=30, noise_N=20e3):
+    d = np.r_[np.zeros(n_rest), np.ones(n_up), -np.ones(n_down)]
+    return sensor.hookload(np.zeros(d.size), d) + rng.normal(0, noise_N, d.size), d
+
+
+def test_empty_block_drag_recovered_with_honest_errors():
+    """Empty block (string in the slips): 600 kN tare, drag 30 kN, 20 kN noise.  Over 200 noise
+    realisations the fitted drag scatters as its reported standard error says (z s.d. 0.8-1.2; the
+    closed form: s/sqrt(n_moving)), and the mean is unbiased."""
+    rng = np.random.default_rng(11)
+    truth = HookloadSensor(tare_N=600e3, drag_N=30e3)
+    z, est = [], []
+    for _ in range(200):
+        h, d = _empty_block(rng, truth)
+        f = fit_empty_block(h, d, mode="drag")
+        est.append(f.drag_N)
+        z.append((f.drag_N - 30e3) / f.fit.standard_error("drag_N"))
+        assert f.position == "deadline" and f.sheave_efficiency == 1.0
+    z = np.array(z)
+    assert 0.8 < z.std(ddof=1) < 1.2, z.std(ddof=1)
+    assert abs(np.mean(est) - 30e3) < 3 * 20e3 / math.sqrt(55) / math.sqrt(200) + 300.0
+    # the closed form of the last one: s / sqrt(n), s from the moving residuals
+    hm, dm = h[d != 0], d[d != 0]
+    r = hm - f.tare_N - dm * f.drag_N
+    assert f.fit.standard_error("drag_N") == pytest.approx(math.sqrt(r @ r / (r.size - 1) / r.size), rel=1e-3)
+    assert f.stats["up"]["n"] == 25 and f.stats["down"]["n"] == 30 and f.stats["rest"]["n"] == 300
+
+
+@pytest.mark.parametrize("position,e", [("fastline", 0.99), ("deadline", 0.99)])
+def test_empty_block_sheave_sign_and_efficiency_recovered(position, e):
+    """The signed sheave loss finds where the sensor sits (fast line: up reads high; dead line: up reads
+    low) and its efficiency within 3 standard errors; the sensor's factors then equal the truth's."""
+    rng = np.random.default_rng(5)
+    truth = HookloadSensor(tare_N=600e3, sheave_efficiency=e, lines=10, position=position)
+    h, d = _empty_block(rng, truth, noise_N=10e3)
+    f = fit_empty_block(h, d, mode="sheave", lines=10)
+    assert f.position == position
+    assert abs(f.sheave_efficiency - e) < 3 * f.fit.standard_error("sheave_loss")
+    assert f.drag_N == 0.0
+
+
+def test_empty_block_too_few_moves_is_not_fitted():
+    rng = np.random.default_rng(2)
+    h, d = _empty_block(rng, HookloadSensor(tare_N=600e3, drag_N=30e3), n_up=1, n_down=2)
+    f = fit_empty_block(h, d, mode="drag")
+    assert f.fit is None and f.drag_N == 0.0 and "not fitted" in f.notes[0]
+    with pytest.raises(InputError, match="mode"):
+        fit_empty_block(h, d, mode="magic")
 
 
 def test_ideal_sheaves_read_true_and_sensor_adds_tare_and_offset():

@@ -8,6 +8,9 @@ import sys
 
 from .errors import InputError
 
+#: default of --empty-block (see README "Real data": what the Volve logs support)
+EMPTY_BLOCK_DEFAULT = "off"
+
 _AT = re.compile(r"^(?P<path>.+?)@(?P<time>\d{4}-\d{2}-\d{2}T[0-9:.]+(?:Z|[+-]\d{2}:?\d{2})?)$")
 
 
@@ -40,6 +43,15 @@ def register(sub) -> None:
                    help="per-sheave efficiency of the block and tackle for the deadline sensor (default 1: ideal)")
     p.add_argument("--lines", type=int, default=10, metavar="N", help="lines strung between crown and block (default 10)")
     p.add_argument("--fit-sheave", action="store_true", help="fit the sheave efficiency too")
+    p.add_argument("--sensor-position", choices=("deadline", "fastline"), default="deadline",
+                   help="where the hookload sensor sits, for --sheave-efficiency / --fit-sheave: dead line (hoisting "
+                        "reads low, lowering high; default) or fast line / drawworks side (the opposite)")
+    p.add_argument("--empty-block", choices=("off", "drag", "sheave"), default=EMPTY_BLOCK_DEFAULT,
+                   help="fit the weight indicator's direction-dependent error from the empty-block moves of the fit "
+                        "window (string in the slips, block moving; needs a block position channel): drag = a "
+                        "constant force against the block's motion (reads +D hoisting, -D lowering), sheave = a "
+                        "block-and-tackle sheave loss with the sensor position's sign fitted; off = none "
+                        f"(default {EMPTY_BLOCK_DEFAULT})")
     p.add_argument("--torque-offset", type=float, metavar="NM",
                    help="torque gauge zero [N.m] (default: median torque on the hook without rotation)")
     p.add_argument("--no-torque", action="store_true", help="fit hookloads only")
@@ -126,6 +138,10 @@ def _print_table(summary: dict) -> None:
     for k in ("online", "fmu"):
         if summary.get(k):
             out.write(f"{k}: " + json.dumps({kk: vv for kk, vv in summary[k].items() if kk in ("errors", "max_rel_diff_hookload", "flags")})[:2000] + "\n")
+    sen = summary["sensor"]
+    out.write(f"sensor: {sen['position']}, sheave efficiency {sen['sheave_efficiency']:.4g} (hoisting x "
+              f"{sen['hoisting_factor']:.4f}, lowering x {sen['lowering_factor']:.4f}), drag {sen['drag_N'] / 1e3:+.1f} kN, "
+              f"empty-block model: {(summary.get('empty_block') or {}).get('mode', 'off')}\n")
     for n in summary["notes"]:
         out.write(f"note: {n}\n")
 
@@ -142,7 +158,8 @@ def run_replay_cli(args) -> int:
     tare, from_slips = _tare(args.tare)
     opts = ReplayOptions(fit_until_s=_time(args.fit_until, "--fit-until"), friction=args.friction, tare_N=tare,
                          tare_from_slips=from_slips, sheave_efficiency=args.sheave_efficiency, lines=args.lines,
-                         fit_sheave=args.fit_sheave, torque_offset_Nm=args.torque_offset, use_torque=not args.no_torque,
+                         fit_sheave=args.fit_sheave, sensor_position=args.sensor_position,
+                         empty_block=args.empty_block, torque_offset_Nm=args.torque_offset, use_torque=not args.no_torque,
                          model=args.model, start_s=_time(args.start, "--from"), end_s=_time(args.end, "--to"))
     logs = read_logs(args.log)
     res = replay(logs, spans, opts)

@@ -13,6 +13,19 @@ What the weight indicator reads is not the string's surface force:
       hoisting:  W_read / W = e^(n-1) n (1 - e) / (1 - e^n)       (reads low)
       at rest:   W_read / W = 1
   (e = 1: ideal sheaves, no error; e = 0.98 and n = 12: -10.7 % hoisting, +11.5 % lowering);
+* or a **fast-line sensor** (a load cell or line-tension meter on the drawworks side, calibrated at rest as
+  n x T_fast): the fast line is the most loaded line when hoisting and the least when lowering, so the
+  signs flip (same recursion: supporting lines F e, F e^2, ... F e^n from the fast line F when hoisting)
+      hoisting:  W_read / W = n (1 - e) / (e (1 - e^n))          (reads high)
+      lowering:  W_read / W = e^n n (1 - e) / (1 - e^n)          (reads low)
+  (e = 0.99, n = 10: +5.6 % hoisting, -5.4 % lowering);
+* a **travelling-equipment drag** D: a force against the block's motion that does not pass through the
+  string (guide-dolly / torque-track friction of the top drive, heave-compensator seal friction): the
+  lines carry W + D hoisting and W - D lowering, so  W_read = factor x W + d x D  (d = +1 / -1 / 0);
+* the **empty-block** moves reveal these: while the string is in the slips the block travels with the
+  travelling equipment alone (W = tare), so  reading - tare  moving up and down is the measurement error
+  at the tare load, free of any string friction.  ``fit_empty_block`` fits either the drag D or a
+  signed sheave loss (fitted sign: deadline or fast-line) from those samples alone;
 * a **torque offset**: the reading at zero rotation (a drifting zero of the top-drive torque).
 
 ``fit_least_squares`` fits any subset of these with the friction factors: scipy ``least_squares`` on
@@ -52,6 +65,32 @@ def deadline_factors(sheave_efficiency: float, lines: int) -> tuple[float, float
     return e ** (n - 1) * lower, lower
 
 
+def fastline_factors(sheave_efficiency: float, lines: int) -> tuple[float, float]:
+    """(hoisting, lowering) ratio of a fast-line sensor's reading to the true hook load.
+
+    Same block and tackle as :func:`deadline_factors` (Bourgoyne et al. 1986, Sect. 1.2; Luke &
+    Juvkam-Wold 1993): hoisting n(1-e)/(e(1-e^n)) (reads high), lowering e^n n(1-e)/(1-e^n) (reads low).
+    """
+    deadline_factors(sheave_efficiency, lines)  # validates
+    e, n = float(sheave_efficiency), int(lines)
+    if abs(1.0 - e) < 1e-12:
+        return 1.0, 1.0
+    base = n * (1.0 - e) / (1.0 - e ** n)
+    return base / e, e ** n * base
+
+
+SENSOR_POSITIONS = ("deadline", "fastline")
+#: empty-block measurement-error models (``fit_empty_block``): none, a constant drag, a signed sheave loss
+EMPTY_BLOCK_MODES = ("off", "drag", "sheave")
+
+
+def signed_sheave(loss: float) -> tuple[str, float]:
+    """(sensor position, sheave efficiency) for a signed per-sheave loss: >= 0 deadline with e = 1 - loss,
+    < 0 fast line with e = 1 + loss (the fitted sign says where the sensor behaves as if it sat)."""
+    loss = float(loss)
+    return ("deadline", 1.0 - loss) if loss >= 0 else ("fastline", 1.0 + loss)
+
+
 @dataclass(frozen=True)
 class HookloadSensor:
     """Measurement model of the weight indicator and the torque gauge (SI)."""
@@ -60,9 +99,13 @@ class HookloadSensor:
     sheave_efficiency: float = 1.0
     lines: int = 10
     torque_offset_Nm: float = 0.0
+    position: str = "deadline"          # where the load cell sits: 'deadline' or 'fastline'
+    drag_N: float = 0.0                 # travelling-equipment drag against the block's motion [N] (signed)
 
     def __post_init__(self):
-        for k in ("tare_N", "torque_offset_Nm"):
+        if self.position not in SENSOR_POSITIONS:
+            raise InputError("hookload sensor", "position", self.position, f"expected one of {', '.join(SENSOR_POSITIONS)}")
+        for k in ("tare_N", "torque_offset_Nm", "drag_N"):
             if not math.isfinite(getattr(self, k)):
                 raise InputError("hookload sensor", k, getattr(self, k), "expected a finite number")
         if self.tare_N < 0:
@@ -71,26 +114,35 @@ class HookloadSensor:
 
     def factor(self, direction) -> np.ndarray:
         """Reading / true hook load for block directions (+1 hoisting, -1 lowering, 0 at rest)."""
-        up, down = deadline_factors(self.sheave_efficiency, self.lines)
+        up, down = self.factors()
         d = np.asarray(direction)
         return np.where(d > 0, up, np.where(d < 0, down, 1.0))
 
+    def factors(self) -> tuple[float, float]:
+        """(hoisting, lowering) reading / true load of the block and tackle at this sensor position."""
+        f = deadline_factors if self.position == "deadline" else fastline_factors
+        return f(self.sheave_efficiency, self.lines)
+
     def hookload(self, surface_force_N, direction) -> np.ndarray:
-        """Indicated hookload [N] for the string's surface (effective) force and the block direction."""
-        return self.factor(direction) * (np.asarray(surface_force_N, dtype=float) + self.tare_N)
+        """Indicated hookload [N] for the string's surface (effective) force and the block direction:
+        factor(d) x (F + tare) + d x drag."""
+        d = np.sign(np.asarray(direction, dtype=float))
+        return self.factor(direction) * (np.asarray(surface_force_N, dtype=float) + self.tare_N) + d * self.drag_N
 
     def true_hookload(self, reading_N, direction) -> np.ndarray:
         """Inverse: the true hook load [N] below the sensor for a reading (string + tare)."""
-        return np.asarray(reading_N, dtype=float) / self.factor(direction)
+        d = np.sign(np.asarray(direction, dtype=float))
+        return (np.asarray(reading_N, dtype=float) - d * self.drag_N) / self.factor(direction)
 
     def torque(self, surface_torque_Nm) -> np.ndarray:
         """Indicated torque [N.m]: model torque + the gauge's offset."""
         return np.asarray(surface_torque_Nm, dtype=float) + self.torque_offset_Nm
 
     def summary(self) -> dict:
-        up, down = deadline_factors(self.sheave_efficiency, self.lines)
-        return {"tare_N": self.tare_N, "sheave_efficiency": self.sheave_efficiency, "lines": self.lines,
-                "torque_offset_Nm": self.torque_offset_Nm, "hoisting_factor": up, "lowering_factor": down}
+        up, down = self.factors()
+        return {"tare_N": self.tare_N, "position": self.position, "sheave_efficiency": self.sheave_efficiency,
+                "lines": self.lines, "drag_N": self.drag_N, "torque_offset_Nm": self.torque_offset_Nm,
+                "hoisting_factor": up, "lowering_factor": down}
 
 
 def estimate_torque_offset(torque_Nm, rotating, on_hook) -> float | None:
@@ -261,3 +313,89 @@ def fit_least_squares(residuals: Callable[[Mapping[str, float]], tuple[np.ndarra
                      sigma_hookload_N=(float(sig_h) if n_h else None), sigma_torque_Nm=(float(sig_q) if n_q else None),
                      n_hookload=n_h, n_torque=n_q, nfev=calls[0], success=bool(res.success), message=str(res.message),
                      notes=tuple(notes))
+
+
+# --------------------------------------------------------------------------- empty block
+
+@dataclass(frozen=True, eq=False)
+class EmptyBlockFit:
+    """Measurement error seen on the empty block (string in the slips), per direction, and the fitted model."""
+
+    mode: str
+    tare_N: float                      # at-rest in-slips median
+    stats: dict                        # 'up' / 'down' / 'rest': n, mean_N, sd_N, se_N (of the mean)
+    fit: FitResult | None              # None for mode 'off' or too few moving samples
+    position: str = "deadline"
+    sheave_efficiency: float = 1.0
+    drag_N: float = 0.0
+    notes: tuple[str, ...] = ()
+
+    def summary(self) -> dict:
+        out = {"mode": self.mode, "tare_N": self.tare_N, "stats": self.stats, "position": self.position,
+               "sheave_efficiency": self.sheave_efficiency, "drag_N": self.drag_N, "notes": list(self.notes)}
+        if self.fit is not None:
+            out["fitted"] = {n: float(v) for n, v in zip(self.fit.names, self.fit.values)}
+            out["standard_errors"] = {n: (float(s) if np.isfinite(s) else None)
+                                      for n, s in zip(self.fit.names, self.fit.standard_errors)}
+            out["sigma_N"] = self.fit.sigma_hookload_N
+        return out
+
+
+def empty_block_stats(reading_N, direction) -> dict:
+    """n, mean, s.d. and standard error of the mean [N] of the readings per block direction ('up', 'down', 'rest')."""
+    h = np.asarray(reading_N, dtype=float)
+    d = np.asarray(direction)
+    out = {}
+    for key, m in (("up", d > 0), ("down", d < 0), ("rest", d == 0)):
+        x = h[m & np.isfinite(h)]
+        sd = float(np.std(x, ddof=1)) if x.size > 1 else None
+        out[key] = {"n": int(x.size), "mean_N": float(np.mean(x)) if x.size else None, "sd_N": sd,
+                    "se_N": (sd / math.sqrt(x.size)) if sd is not None else None}
+    return out
+
+
+def fit_empty_block(reading_N, direction, *, mode: str = "drag", lines: int = 10, min_moving: int = 5) -> EmptyBlockFit:
+    """Fit the direction-dependent hookload error from empty-block samples (string in the slips).
+
+    ``direction``: +1 block moving up at steady speed, -1 down, 0 at rest.  The tare is the median of the
+    at-rest readings (robust to the connection make-up spikes); the moving readings then fit, with the
+    tare fixed (W = tare is the only load, so the string's friction does not enter):
+
+    * ``drag``: reading = tare + d x D  (D > 0: the travelling equipment drags against its motion; the
+      least-squares D is the mean of d x (reading - tare));
+    * ``sheave``: reading = factor(d; position, e) x tare with a signed sheave loss (``signed_sheave``:
+      loss >= 0 a deadline sensor, < 0 a fast-line sensor), the sign fitted.
+
+    From one load (the tare) both models fit the empty block equally well; they differ on the string
+    (constant vs proportional to the load).  Standard errors: ``fit_least_squares`` (s^2 (J^T J)^-1).
+    """
+    if mode not in EMPTY_BLOCK_MODES:
+        raise InputError("empty block", "mode", mode, f"expected one of {', '.join(EMPTY_BLOCK_MODES)}")
+    h = np.asarray(reading_N, dtype=float)
+    d = np.sign(np.asarray(direction, dtype=float))
+    ok = np.isfinite(h) & np.isfinite(d)
+    h, d = h[ok], d[ok]
+    stats = empty_block_stats(h, d)
+    if not (d == 0).any():
+        raise InputError("empty block", "samples at rest", 0, "no in-slips sample with the block at rest to read the tare from")
+    tare = float(np.median(h[d == 0]))
+    n_mov = int((d != 0).sum())
+    if mode == "off":
+        return EmptyBlockFit(mode, tare, stats, None)
+    if n_mov < min_moving:
+        return EmptyBlockFit(mode, tare, stats, None, notes=(
+            f"only {n_mov} empty-block moving sample(s) (< {min_moving}): the {mode} model is not fitted",))
+    hm, dm = h[d != 0], d[d != 0]
+    if mode == "drag":
+        fit = fit_least_squares(lambda v: (tare + dm * v["drag_N"] - hm, np.empty(0)),
+                                [Parameter("drag_N", 0.0, -0.5 * tare, 0.5 * tare, max(0.01 * tare, 1e3))])
+        return EmptyBlockFit(mode, tare, stats, fit, drag_N=fit.value("drag_N"))
+
+    def resid(v):
+        pos, e = signed_sheave(v["sheave_loss"])
+        s = HookloadSensor(tare_N=tare, sheave_efficiency=e, lines=lines, position=pos)
+        return s.hookload(np.zeros(dm.size), dm) - hm, np.empty(0)
+
+    fit = fit_least_squares(resid, [Parameter("sheave_loss", 0.0, -0.1, 0.1, 0.002)])
+    pos, e = signed_sheave(fit.value("sheave_loss"))
+    return EmptyBlockFit(mode, tare, stats, fit, position=pos, sheave_efficiency=e)

@@ -14,7 +14,7 @@ mu = 0, 0.05, ..., 0.8), so the per-stand re-fits need no further solves.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -100,8 +100,7 @@ def monitor(res, *, band_sigma: float = 3.0, min_past: int | None = None) -> Mon
 
         def reading(values, idx):
             F, _ = F_of(values["mu"])
-            s_ = HookloadSensor(tare_N=values.get("tare_N", tare_prior),
-                                sheave_efficiency=sens0.sheave_efficiency, lines=sens0.lines)
+            s_ = replace(sens0, tare_N=float(values.get("tare_N", tare_prior)))
             return s_.hookload(F[idx], direction[idx])
 
         entry = {"stand": int(s), "from": format_utc(t0), "n_past": int(past.size)}
@@ -127,7 +126,7 @@ def monitor(res, *, band_sigma: float = 3.0, min_past: int | None = None) -> Mon
         if sigma is not None and cov is not None and np.isfinite(cov).all():
             # gradient of the reading: d/dmu through the spline, d/dtare = sensor factor
             _, dF = F_of(vals["mu"])
-            fac = HookloadSensor(sheave_efficiency=sens0.sheave_efficiency, lines=sens0.lines).factor(direction[rows])
+            fac = sens0.factor(direction[rows])
             g = [fac * dF[rows]]
             if fit_tare:
                 g.append(fac)

@@ -24,10 +24,11 @@ from ..api import Prepared, prepare, solve
 from ..errors import InputError, SolverError
 from ..scenario import Scenario
 from ..string.hole import FrictionProfile
-from .hookload_model import (HOISTING, LOWERING, STATIC, FitResult, HookloadSensor, Parameter,
-                             estimate_torque_offset, fit_least_squares)
+from .hookload_model import (EMPTY_BLOCK_MODES, HOISTING, LOWERING, SENSOR_POSITIONS, STATIC, EmptyBlockFit,
+                             FitResult, HookloadSensor, Parameter, empty_block_stats, estimate_torque_offset,
+                             fit_empty_block, fit_least_squares)
 from .states import (CODE, GROUP, OPERATION, STATES, RigSignals, StateThresholds, StateTrack,
-                     detect_states, estimate_tare_from_slips, initial_tare)
+                     detect_states, empty_block_direction, estimate_tare_from_slips, initial_tare)
 
 __all__ = ["ScenarioSpan", "ReplayOptions", "ReplayResult", "signals_from_logs", "replay", "error_stats",
            "REPORT_GROUPS", "FRICTION_MODES"]
@@ -63,6 +64,9 @@ class ReplayOptions:
     sheave_efficiency: float = 1.0
     lines: int = 10
     fit_sheave: bool = False
+    sensor_position: str = "deadline"      # 'deadline' | 'fastline' (with sheave_efficiency / fit_sheave)
+    empty_block: str = "off"               # 'off' | 'drag' | 'sheave': fit the direction-dependent error from the
+                                           # empty-block moves (string in slips) of the fit window
     torque_offset_Nm: float | None = None  # fixed; None: the non-rotating on-hook median
     use_torque: bool = True
     model: str | None = None
@@ -73,7 +77,12 @@ class ReplayOptions:
     def __post_init__(self):
         if self.friction not in FRICTION_MODES:
             raise InputError("replay", "friction", self.friction, f"expected one of {', '.join(FRICTION_MODES)}")
-        HookloadSensor(sheave_efficiency=self.sheave_efficiency, lines=self.lines)
+        HookloadSensor(sheave_efficiency=self.sheave_efficiency, lines=self.lines, position=self.sensor_position)
+        if self.empty_block not in EMPTY_BLOCK_MODES:
+            raise InputError("replay", "empty_block", self.empty_block, f"expected one of {', '.join(EMPTY_BLOCK_MODES)}")
+        if self.empty_block == "sheave" and (self.fit_sheave or self.sheave_efficiency != 1.0):
+            raise InputError("replay", "empty_block", self.empty_block, "the empty-block 'sheave' model fits the sheave "
+                             "efficiency and the sensor position itself: drop --fit-sheave / --sheave-efficiency")
 
 
 # --------------------------------------------------------------------------- logs -> signals
@@ -119,6 +128,15 @@ def signals_from_logs(logs, *, start_s: float | None = None, end_s: float | None
     with_bd = [lg for lg in tl if lg.has("bit_depth_m") and np.isfinite(lg.channel("bit_depth_m")).sum() > 1]
     fine = min(with_bd, key=_median_dt)
     vs = (np.asarray(fine.index_values, dtype=float), np.asarray(fine.channel("bit_depth_m"), dtype=float))
+    with_bp = [lg for lg in tl if lg.has("block_position_m") and np.isfinite(lg.channel("block_position_m")).sum() > 1]
+    bs = None
+    if with_bp:
+        fb = min(with_bp, key=_median_dt)
+        tb = np.asarray(fb.index_values, dtype=float)
+        pb = np.asarray(fb.channel("block_position_m"), dtype=float)
+        ok = np.isfinite(tb) & np.isfinite(pb)
+        if ok.sum() > 1 and (np.diff(tb[ok]) > 0).all():
+            bs = (tb[ok], pb[ok])
     rpm = ch("surface_rpm")
     n = int(keep.sum())
     extra = {"main_log": main.name, "velocity_log": fine.name}
@@ -141,7 +159,7 @@ def signals_from_logs(logs, *, start_s: float | None = None, end_s: float | None
     return RigSignals(time_s=t[keep], hookload_N=ch("hookload_N"), bit_depth_m=ch("bit_depth_m"),
                       rpm=rpm if rpm is not None else np.zeros(n), surface_torque_Nm=ch("surface_torque_Nm"),
                       weight_on_bit_N=ch("weight_on_bit_N"), flow_m3_per_s=ch("flow_in_m3_per_s"),
-                      hole_depth_m=ch("hole_depth_m"), velocity_source=vs,
+                      hole_depth_m=ch("hole_depth_m"), velocity_source=vs, block_source=bs,
                       rig_activity_code=ch("rig_activity_code"), extra=extra)
 
 
@@ -347,6 +365,8 @@ class ReplayResult:
     solves: int = 0
     model: "SampleModel | None" = None
     direction: np.ndarray | None = None
+    empty_block: EmptyBlockFit | None = None
+    empty_block_predict_stats: dict | None = None   # the same statistics after fit_until (report only, not fitted)
 
     @property
     def time_s(self) -> np.ndarray:
@@ -382,6 +402,8 @@ class ReplayResult:
                         "predict": int(self.predict_mask.sum())},
             "errors": self.errors, "errors_torque": self.errors_torque,
             "errors_trip_expected": self.errors_trip_expected,
+            "empty_block": ({**self.empty_block.summary(), "stats_after_fit_until": self.empty_block_predict_stats}
+                            if self.empty_block is not None else None),
             "notes": list(self.notes), "solves": self.solves,
         }
 
@@ -486,11 +508,40 @@ def replay(logs_or_signals, spans: Sequence[ScenarioSpan] | Scenario, options: R
         params.append(Parameter("tare_N", max(t0, 0.0), 0.0, max(5 * t0, 5e6), max(0.05 * t0, 1e4)))
     if opts.fit_sheave:
         params.append(Parameter("sheave_efficiency", 0.99, 0.85, 1.0, 0.005))
+    # the empty block: string in the slips, block moving at steady speed or at rest (fit window only)
+    eb_dir = empty_block_direction(sig, track.mask("in_slips", steady=False))
+    in_fit_all = np.ones(len(sig), bool) if opts.fit_until_s is None else sig.time_s <= opts.fit_until_s
+    in_win = in_fit_all & (k_all >= 0) & np.isfinite(eb_dir)
+    eb = None
+    eb_pred = None
+    if sig.block_source is not None and in_win.any() and (eb_dir[in_win] == 0).any():
+        eb = fit_empty_block(sig.hookload_N[in_win], eb_dir[in_win], mode=opts.empty_block, lines=opts.lines)
+        after = ~in_fit_all & (k_all >= 0) & np.isfinite(eb_dir)
+        eb_pred = empty_block_stats(sig.hookload_N[after], eb_dir[after]) if after.any() else None
+        st = eb.stats
+        def _d(k):
+            x = st[k]
+            return "-" if not x["n"] or x["mean_N"] is None else f"{(x['mean_N'] - eb.tare_N) / 1e3:+.1f} kN (n {x['n']})"
+        notes.append(f"empty block in the fit window (reading - at-rest median {eb.tare_N / 1e3:.1f} kN): moving up "
+                     f"{_d('up')}, down {_d('down')}")
+        notes.extend(eb.notes)
+    elif opts.empty_block != "off":
+        raise InputError("replay", "empty_block", opts.empty_block, "no in-slips sample with a block position in the fit "
+                         "window (the logs need a block position channel, e.g. BPOS): use --empty-block off")
+    eb_used = eb is not None and eb.fit is not None
+    pos0 = eb.position if eb_used and opts.empty_block == "sheave" else opts.sensor_position
+    e0 = eb.sheave_efficiency if eb_used and opts.empty_block == "sheave" else opts.sheave_efficiency
+    drag0 = eb.drag_N if eb_used else 0.0
+    if eb_used:
+        se = eb.fit.standard_errors[0]
+        notes.append(f"empty-block model '{opts.empty_block}' fitted on the fit window's empty-block moves: "
+                     + (f"drag {drag0 / 1e3:+.1f} +- {se / 1e3:.1f} kN" if opts.empty_block == "drag" else
+                        f"{pos0} sensor, sheave efficiency {e0:.4f} +- {se:.4f}"))
 
     def sensor_for(values) -> HookloadSensor:
         return HookloadSensor(tare_N=float(values.get("tare_N", fixed_tare if fixed_tare is not None else 0.0)),
-                              sheave_efficiency=float(values.get("sheave_efficiency", opts.sheave_efficiency)),
-                              lines=opts.lines, torque_offset_Nm=q_off)
+                              sheave_efficiency=float(values.get("sheave_efficiency", e0)),
+                              lines=opts.lines, torque_offset_Nm=q_off, position=pos0, drag_N=drag0)
 
     fm_h = fit_mask & np.isfinite(hm)
     fm_q = fit_mask & use_q
@@ -528,7 +579,8 @@ def replay(logs_or_signals, spans: Sequence[ScenarioSpan] | Scenario, options: R
                         fit_mask=fit_mask, predict_mask=predict_mask, surface_force_N=F, modelled_hookload_N=hl,
                         modelled_torque_Nm=tq, measured_hookload_N=hm, measured_torque_Nm=qm, trip_expected_N=exp,
                         errors=errors, errors_torque=errors_q, errors_trip_expected=errors_exp, notes=tuple(notes),
-                        solves=model.solves, model=model, direction=direction)
+                        solves=model.solves, model=model, direction=direction, empty_block=eb,
+                        empty_block_predict_stats=eb_pred)
 
 
 # --------------------------------------------------------------------------- chart lines

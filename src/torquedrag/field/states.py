@@ -85,6 +85,7 @@ class RigSignals:
     flow_m3_per_s: np.ndarray | None = None
     hole_depth_m: np.ndarray | None = None
     velocity_source: tuple[np.ndarray, np.ndarray] | None = None
+    block_source: tuple[np.ndarray, np.ndarray] | None = None   # (time_s, block_position_m), + = up
     rig_activity_code: np.ndarray | None = None
     extra: dict = field(default_factory=dict)
 
@@ -112,6 +113,13 @@ class RigSignals:
             if len(ts) < 2 or not (np.diff(ts) > 0).all():
                 raise InputError("signals", "velocity_source", len(ts), "expected >= 2 strictly increasing times")
             object.__setattr__(self, "velocity_source", (ts, ds))
+        if self.block_source is not None:
+            tb, pb = (np.asarray(x, dtype=float) for x in self.block_source)
+            ok = np.isfinite(tb) & np.isfinite(pb)
+            tb, pb = tb[ok], pb[ok]
+            if len(tb) < 2 or not (np.diff(tb) > 0).all():
+                raise InputError("signals", "block_source", len(tb), "expected >= 2 strictly increasing times")
+            object.__setattr__(self, "block_source", (tb, pb))
 
     def __len__(self) -> int:
         return len(self.time_s)
@@ -159,6 +167,39 @@ def _window_speeds(sig: RigSignals, settle_s: float, after_s: float):
     d2 = sig.depth_at(t - 0.5 * settle_s)
     d3 = sig.depth_at(t + after_s)
     return (-(d2 - d1) / (0.5 * settle_s), -(d0 - d2) / (0.5 * settle_s), -(d3 - d0) / after_s)
+
+
+def empty_block_direction(sig: RigSignals, in_slips: np.ndarray, *, half_window_s: float = 5.0,
+                          v_min_m_per_s: float = 0.1, steady_ratio: float = 0.5,
+                          rest_m_per_s: float = 0.01) -> np.ndarray:
+    """Block direction of the in-slips samples from the block position: +1 moving up, -1 down (steady over
+    [t - H, t] and [t, t + H], both faster than ``v_min``, the slower at least (1 - ratio) of the faster),
+    0 at rest (both slower than ``rest``), NaN otherwise (accelerating, not in the slips, no block record).
+
+    With the string in the slips the block carries only the travelling equipment: these samples show the
+    weight indicator's direction-dependent error at the tare load (``hookload_model.fit_empty_block``).
+    """
+    n = len(sig)
+    out = np.full(n, np.nan)
+    if sig.block_source is None:
+        return out
+    tb, pb = sig.block_source
+    t = sig.time_s
+
+    def pos(x):
+        return np.where((x < tb[0]) | (x > tb[-1]), np.nan, np.interp(x, tb, pb))
+
+    H = float(half_window_s)
+    va = (pos(t) - pos(t - H)) / H
+    vb = (pos(t + H) - pos(t)) / H
+    slips = np.asarray(in_slips, bool)
+    with np.errstate(invalid="ignore"):
+        lo, hi = np.minimum(np.abs(va), np.abs(vb)), np.maximum(np.abs(va), np.abs(vb))
+        steady = (np.sign(va) == np.sign(vb)) & (lo > v_min_m_per_s) & (lo >= (1 - steady_ratio) * hi)
+        rest = hi < rest_m_per_s
+    out[slips & steady] = np.sign(va)[slips & steady]
+    out[slips & rest] = 0.0
+    return out
 
 
 def estimate_tare_from_slips(hookload_N: np.ndarray, in_slips: np.ndarray) -> float | None:

@@ -162,3 +162,69 @@ def test_replay_many_on_dask_equals_one_by_one(j_well, tmp_path):
     for a, b in zip(many, one):
         assert a["fitted"] == b["fitted"] and a["errors"] == b["errors"]
     assert many[1]["samples"]["fit"] > many[0]["samples"]["fit"]
+
+
+def _with_empty_block_moves(sig, bounds, seq, drag_N, speed=0.8):
+    """Add a block-position record (1 s) to a synthetic run: on the hook the block moves with the string;
+    in the slips it rests 60 s, travels 60 s (down before a pick-up, up before a slack-off, as on a trip)
+    and rests again; the in-slips readings while it travels get the drag (+D up, -D down)."""
+    from dataclasses import replace as dc_replace
+
+    t0, t_end = bounds[0], sig.time_s[-1] + 1.0
+    tb = np.arange(t0, t_end + 1.0, 1.0)
+    vb = np.zeros(tb.size)
+    ends = list(bounds[1:]) + [t_end + 1.0]
+    hk = sig.hookload_N.copy()
+    for k, (label, dur, v, *_rest) in enumerate(seq):
+        a, b = bounds[k], ends[k]
+        m = (tb >= a) & (tb < b)
+        if label == "in_slips":
+            nxt = seq[k + 1][0] if k + 1 < len(seq) else "trip_out"
+            d = -1.0 if nxt == "trip_out" else 1.0
+            mv = m & (tb >= a + 60) & (tb < a + 120)
+            vb[mv] = d * speed
+            ms = (sig.time_s > a + 60) & (sig.time_s < a + 120)
+            hk[ms] += d * drag_N
+        else:
+            vb[m] = v
+    pb = 20.0 + np.concatenate([[0.0], np.cumsum(vb[:-1])])
+    return dc_replace(sig, hookload_N=hk, block_source=(tb, pb))
+
+
+def test_empty_block_drag_recovered_and_removes_the_friction_bias(j_well):
+    """Synthetic trip with a 30 kN travelling-equipment drag (reads +30 kN hoisting, -30 kN lowering, also
+    on the empty block): fitted on the pick-ups only, '--empty-block drag' recovers the drag from the
+    in-slips moves within 3 standard errors and mu within 3 s.e. of the truth; without it the drag is read
+    as friction (mu biased high; the higher mu lowers the modelled slack-off and so offsets part of the
+    -D the slack-off readings carry: the held-out bias is between -D and 0)."""
+    from torquedrag.field.hookload_model import HookloadSensor
+    from torquedrag.field.states import empty_block_direction
+
+    drag = 30e3
+    seq = tuple((lab, 180, *rest) if lab == "in_slips" else (lab, dur, *rest) for lab, dur, *rest in TRIPS)
+    sig, truth, bounds = synthetic_run(j_well, seq=seq, mu=0.25, noise_N=3e3, seed=4,
+                                       sensor=HookloadSensor(tare_N=600e3, drag_N=drag))
+    sig = _with_empty_block_moves(sig, bounds, seq, drag)
+    sc = td.load_scenario(j_well)
+    t_fit = bounds[7]
+    # the detector: every in-slips sample moving is the scripted one, both directions in the fit window
+    tr_slips = np.array([lab == "in_slips" for lab in truth])
+    dirs = empty_block_direction(sig, tr_slips)
+    early = sig.time_s <= t_fit
+    assert (dirs[early] == -1).sum() >= 3 and (dirs[early] == 0).sum() >= 10
+    assert (dirs[~early] == 1).sum() >= 3
+    res = replay(sig, ScenarioSpan(sc), ReplayOptions(fit_until_s=t_fit, empty_block="drag"))
+    eb = res.empty_block
+    assert abs(eb.drag_N - drag) < 3 * eb.fit.standard_error("drag_N") + 1e-9, (eb.drag_N, eb.fit.standard_errors)
+    assert res.sensor.drag_N == eb.drag_N
+    mu, se = res.fit.value("mu"), res.fit.standard_error("mu")
+    assert abs(mu - 0.25) < 3 * se + 1e-3, (mu, se)
+    assert abs(res.errors["predict"]["trip_in"]["bias_N"]) < 10e3
+    # the deadline default (off) stays as it was: no drag, mu takes up the drag, the slack-offs read low
+    off = replay(sig, ScenarioSpan(sc), ReplayOptions(fit_until_s=t_fit))
+    assert off.sensor.drag_N == 0.0 and off.sensor.position == "deadline" and off.empty_block.fit is None
+    assert off.fit.value("mu") > mu + 3 * se
+    b_off = off.errors["predict"]["trip_in"]["bias_N"]
+    assert -drag < b_off < -5e3 and abs(b_off) > abs(res.errors["predict"]["trip_in"]["bias_N"]) + 3e3, b_off
+    s = res.summary()["empty_block"]
+    assert s["mode"] == "drag" and s["stats"]["down"]["n"] >= 3 and s["stats_after_fit_until"]["up"]["n"] >= 3

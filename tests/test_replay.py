@@ -119,6 +119,7 @@ def test_cli_replay_from_csv_logs_json_and_png(j_well, tmp_path, capsys):
     (["--log", "LOGS", "--tare", "heavy"], "--tare"),
     (["--log", "LOGS", "--friction", "cased_open", "--fmu"], "--fmu"),
     (["SC2", "--log", "LOGS"], "@ISO-TIME"),
+    (["--log", "LOGS", "--empty-block", "drag"], "block position"),   # the CSV logs have no block record
 ])
 def test_cli_errors_are_one_line(j_well, tmp_path, capsys, args, needle):
     sig, _, _ = synthetic_run(j_well, seq=TRIPS[:4], noise_N=0.0)

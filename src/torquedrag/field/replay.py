@@ -523,7 +523,8 @@ def replay(logs_or_signals, spans: Sequence[ScenarioSpan] | Scenario, options: R
             x = st[k]
             return "-" if not x["n"] or x["mean_N"] is None else f"{(x['mean_N'] - eb.tare_N) / 1e3:+.1f} kN (n {x['n']})"
         notes.append(f"empty block in the fit window (reading - at-rest median {eb.tare_N / 1e3:.1f} kN): moving up "
-                     f"{_d('up')}, down {_d('down')}")
+                     f"{_d('up')}, down {_d('down')}"
+                     + ("; not applied (--empty-block drag|sheave to fit and apply it)" if opts.empty_block == "off" else ""))
         notes.extend(eb.notes)
     elif opts.empty_block != "off":
         raise InputError("replay", "empty_block", opts.empty_block, "no in-slips sample with a block position in the fit "

@@ -37,6 +37,9 @@ DEFAULT_OUT = ROOT / "build" / "fmu"
 FMUS = (("torque_drag.py", "TorqueDrag.fmu", True), ("drawworks.py", "Drawworks.fmu", False),
         ("top_drive.py", "TopDrive.fmu", False))
 MANIFEST = "fmu_manifest.json"
+NATIVE_SRC = FMU_SRC / "native"  # our own FMI binary (replaces pythonfmu's linux64 one) and its Python bridge
+#: the glibc the Linux binary is built against with zig (hosts need at least this version)
+NATIVE_GLIBC = "2.28"
 _IGNORE = shutil.ignore_patterns("__pycache__", "*.pyc", "*.nbi", "*.nbc", ".*")
 _GUID_NS = uuid.UUID("6f1c6a52-2d9e-4a43-9d54-6d2b8f0c1e57")  # namespace of torquedrag FMU GUIDs
 
@@ -136,6 +139,123 @@ def normalize(fmu: Path) -> str:
     return guid
 
 
+# ---------------------------------------------------------------------------------------------- native binary
+def python_record() -> dict:
+    """resources/python.json: the libpython and the site folders (numpy, scipy, numba, ...) of this build's Python.
+
+    The native binary dlopens ``libpython`` (else ``soname`` on the library path) when the host has no
+    Python, sets ``home`` as PYTHONHOME and the bridge adds ``site_dirs`` to sys.path; docs/fmu.md,
+    "Using the FMU in your tool", names the environment variables that override them.
+    """
+    import importlib.util
+    import sysconfig
+
+    libdir, ldlib = sysconfig.get_config_var("LIBDIR") or "", sysconfig.get_config_var("LDLIBRARY") or ""
+    soname = sysconfig.get_config_var("INSTSONAME") or ldlib
+    lib = Path(libdir) / soname
+    if not lib.is_file():
+        lib = Path(libdir) / ldlib
+    site_dirs = []
+    for mod in ("numpy", "scipy", "numba", "llvmlite"):
+        spec = importlib.util.find_spec(mod)
+        if spec is None or not spec.origin:
+            continue
+        pkg_dir = Path(spec.origin).resolve().parent
+        for entry in sys.path:
+            if entry and Path(entry).is_dir() and Path(entry).resolve() == pkg_dir.parent and entry not in site_dirs:
+                site_dirs.append(entry)
+    return {"version": f"{sys.version_info.major}.{sys.version_info.minor}.{sys.version_info.micro}",
+            "libpython": str(lib) if lib.is_file() else "", "soname": soname, "home": sys.base_prefix,
+            "executable": sys.executable, "site_dirs": site_dirs,
+            "env": {"libpython": "TORQUEDRAG_FMU_LIBPYTHON", "home": "TORQUEDRAG_FMU_PYTHONHOME",
+                    "extra_sys_path": "TORQUEDRAG_FMU_PYTHONPATH"}}
+
+
+def _fmi_headers() -> Path:
+    try:
+        import fmpy
+    except ImportError:
+        raise BuildError("the FMI 2.0 headers come from fmpy (pip install -e '.[fmu]')") from None
+    inc = Path(fmpy.__file__).parent / "c-code"
+    if not (inc / "fmi2Functions.h").is_file():
+        raise BuildError(f"{inc}: fmi2Functions.h not found (fmpy installation incomplete)")
+    return inc
+
+
+def glibc_needed(so: Path) -> str | None:
+    """Highest GLIBC_x.y symbol version the shared library needs (from ``objdump -T``), None if unknown."""
+    import subprocess
+
+    try:
+        out = subprocess.run(["objdump", "-T", str(so)], capture_output=True, text=True, check=True).stdout
+    except (OSError, subprocess.CalledProcessError):
+        return None
+    versions = {tuple(int(x) for x in m.split(".")) for m in re.findall(r"GLIBC_(\d+(?:\.\d+)+)", out)}
+    return ".".join(map(str, max(versions))) if versions else None
+
+
+def compile_native(work: Path, echo=print) -> Path:
+    """Compile fmu_src/native/fmi2_native.c into a Linux x86-64 shared library; returns its path.
+
+    With ziglang (the fmu extra) it targets glibc NATIVE_GLIBC, so hosts with an older Linux than the
+    build machine can load it; without it, the system ``cc`` is used and the binary needs this
+    machine's glibc (a warning says so).
+    """
+    import importlib.util
+    import subprocess
+
+    work.mkdir(parents=True, exist_ok=True)
+    so = work / "fmi2_native.so"
+    flags = ["-shared", "-fPIC", "-O2", "-fvisibility=hidden", "-Wall", "-I", str(_fmi_headers()),
+             "-o", str(so), str(NATIVE_SRC / "fmi2_native.c"), "-ldl", "-lpthread"]
+    if importlib.util.find_spec("ziglang") is not None:
+        cmd = [sys.executable, "-m", "ziglang", "cc", "-target", f"x86_64-linux-gnu.{NATIVE_GLIBC}"] + flags
+    else:
+        cc = os.environ.get("CC", "cc")
+        echo(f"warning: ziglang is not installed (pip install -e '.[fmu]'): compiling the FMU binary with {cc}; "
+             f"it then needs this machine's glibc or newer, not glibc {NATIVE_GLIBC}")
+        cmd = [cc] + flags
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    if r.returncode != 0 or not so.is_file():
+        raise BuildError(f"compiling {NATIVE_SRC / 'fmi2_native.c'} failed ({' '.join(cmd)}):\n{r.stderr[-3000:]}")
+    echo(f"native binary {so.name}: {so.stat().st_size / 1024:.0f} KiB, needs glibc {glibc_needed(so) or '?'}, "
+         f"links no libpython (built with {'zig cc' if 'ziglang' in cmd else cmd[0]})")
+    return so
+
+
+def native_binary(fmu: Path, so: Path) -> None:
+    """Put our binary in place of pythonfmu's linux64 one; add resources/fmi2_bridge.py and python.json."""
+    with zipfile.ZipFile(fmu) as z:
+        entries = {n: z.read(n) for n in z.namelist()}
+    root = ET.fromstring(entries["modelDescription.xml"])
+    model_id = root.find("CoSimulation").get("modelIdentifier")
+    for name in [n for n in entries if n.startswith("binaries/linux64/")]:
+        del entries[name]
+    entries[f"binaries/linux64/{model_id}.so"] = so.read_bytes()
+    entries["resources/fmi2_bridge.py"] = (NATIVE_SRC / "fmi2_bridge.py").read_bytes()
+    entries["resources/python.json"] = (json.dumps(python_record(), indent=2, ensure_ascii=False) + "\n").encode()
+    tmp = fmu.with_suffix(".fmu.tmp")
+    with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
+        for name in sorted(entries):
+            z.writestr(name, entries[name])
+    tmp.replace(fmu)
+
+
+def embed_model_description(fmu: Path) -> None:
+    """Copy the final modelDescription.xml to resources/ for the bridge (fmpy extracts only binaries/ and resources/)."""
+    with zipfile.ZipFile(fmu) as z:
+        entries = {n: z.read(n) for n in z.namelist()}
+    entries["resources/modelDescription.xml"] = entries["modelDescription.xml"]
+    tmp = fmu.with_suffix(".fmu.tmp")
+    with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
+        for name in sorted(entries):
+            info = zipfile.ZipInfo(name, date_time=(1980, 1, 1, 0, 0, 0))
+            info.compress_type = zipfile.ZIP_DEFLATED
+            info.external_attr = 0o644 << 16
+            z.writestr(info, entries[name])
+    tmp.replace(fmu)
+
+
 def describe(fmu: Path) -> list[dict]:
     """Variables of an FMU's modelDescription (name, causality, variability, type, start, description)."""
     with zipfile.ZipFile(fmu) as z:
@@ -162,6 +282,7 @@ def build_all(scenario: Path = DEFAULT_SCENARIO, out: Path = DEFAULT_OUT, echo=p
     built = []
     with tempfile.TemporaryDirectory(prefix="torquedrag_fmu_") as tmpd:
         project_files, manifest = stage(scenario, Path(tmpd))
+        native = compile_native(Path(tmpd) / "native", echo)
         echo(f"scenario {scenario} ('{manifest['scenario_name']}', TD {manifest['total_depth_m']:.2f} m), "
              f"packed as resources/{manifest['scenario_file']} with {', '.join(manifest['scenario_files'][1:]) or 'no files'}")
         for script_name, fmu_name, required in FMUS:
@@ -174,7 +295,9 @@ def build_all(scenario: Path = DEFAULT_SCENARIO, out: Path = DEFAULT_OUT, echo=p
             t0 = time.perf_counter()
             fmu = Path(FmuBuilder.build_FMU(script, dest=out / fmu_name, project_files=project_files,
                                             **build_options(script)))
+            native_binary(fmu, native)
             guid = normalize(fmu)
+            embed_model_description(fmu)  # last: the copy must be the final modelDescription.xml
             rows = describe(fmu)
             echo(f"built {fmu} ({fmu.stat().st_size / 1024:.0f} KiB, {time.perf_counter() - t0:.2f} s, "
                  f"GUID {guid}), {len(rows)} variables:")

@@ -216,6 +216,8 @@ class TorqueDrag(Fmi2Slave):
             detail = "" if known else "\n" + traceback.format_exc()
             var = _FMU_NAMES.get(getattr(e, "field", None))
             what = f" (FMU variable '{var}')" if var else ""
+            # the native bridge: the bit would leave (0, TD] -> fmi2Discard; bad inputs/parameters -> fmi2Error
+            self.step_discarded = var == "bit_depth"
             self.log(f"{self.instance_name}: step at t = {current_time:.6g} s (dt = {step_size:.6g} s) refused{what}, "
                      f"outputs keep their last values: {e}{detail}", Fmi2Status.error)
             return False

@@ -1,40 +1,50 @@
-/* A bare FMI 2.0 co-simulation host in C (helper of tests/test_fmu.py; see docs/fmu.md, "Non-Python hosts").
+/* A bare FMI 2.0 co-simulation host in C, as tools like Dymola or OSP load FMUs (used by tests/test_fmu_native.py
+ * and tests/test_fmu.py; see docs/fmu.md, "Using the FMU in your tool").
  *
- *   fmu_c_host SO RESOURCE_URI GUID STEPS DT VR_A A VR_RPM RPM VR_OUT1 VR_OUT2 VR_OUT3
+ *   fmu_c_host SO RESOURCE_URI GUID STEPS DT VR_A A VR_RPM RPM VR_OUT1 VR_OUT2 VR_OUT3 [VR_FIXED]
  *
- * dlopens an unzipped FMU's binary, sets two Real inputs, initializes, does STEPS steps of DT s and
- * prints "t y1 y2 y3" after initialization and after every step; log messages go to stderr.
- * Ends with _exit(): the embedded interpreter's finalization at exit can crash after scipy was
- * imported (pythonfmu 0.7, CPython 3.11), after all results are out.
+ * dlopens an unzipped FMU's binary (no Python set-up of any kind), instantiates with loggingOn = false,
+ * sets two Real inputs, initializes, does STEPS steps of DT s and prints "t y1 y2 y3" after
+ * initialization and after every step.  Every log message goes to stderr as
+ * "LOG <instance> <status> <category> <message>"; a NULL category is printed as "NULL-CATEGORY".
+ * With VR_FIXED (a fixed parameter), it also tries to set that parameter after initialization and
+ * to read a value reference that does not exist, and prints "PROBE <what> <status>".
+ * Returns normally (no _exit): the FMU must not crash the host at exit.
  */
 #include <dlfcn.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
-#include <unistd.h>
 
 #include "fmi2Functions.h"
 
 static void logger(fmi2ComponentEnvironment env, fmi2String inst, fmi2Status st, fmi2String cat, fmi2String msg, ...)
 {
     (void)env;
-    (void)cat;
-    fprintf(stderr, "[%s status %d] %s\n", inst, (int)st, msg);
+    /* the message is a printf format (FMI 2.0, 2.1.5); a host that formats it must not crash on paths with '%' */
+    char text[8192];
+    va_list ap;
+    va_start(ap, msg);
+    vsnprintf(text, sizeof text, msg, ap);
+    va_end(ap);
+    fprintf(stderr, "LOG %s %d %s %s\n", inst ? inst : "NULL-INSTANCE", (int)st, cat ? cat : "NULL-CATEGORY", text);
 }
 
 #define LOAD(name)                                                   \
     name##TYPE *name = (name##TYPE *)dlsym(lib, #name);              \
     if (!name) {                                                     \
         fprintf(stderr, "missing symbol %s\n", #name);               \
-        _exit(3);                                                    \
+        return 3;                                                    \
     }
 
 int main(int argc, char **argv)
 {
-    if (argc != 13) {
-        fprintf(stderr, "usage: %s SO URI GUID STEPS DT VR_A A VR_RPM RPM VR1 VR2 VR3\n", argv[0]);
+    if (argc != 13 && argc != 14) {
+        fprintf(stderr, "usage: %s SO URI GUID STEPS DT VR_A A VR_RPM RPM VR1 VR2 VR3 [VR_FIXED]\n", argv[0]);
         return 2;
     }
     setvbuf(stdout, NULL, _IONBF, 0);
+    setvbuf(stderr, NULL, _IONBF, 0);
     void *lib = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
     if (!lib) {
         fprintf(stderr, "dlopen: %s\n", dlerror());
@@ -50,10 +60,10 @@ int main(int argc, char **argv)
     LOAD(fmi2Terminate)
     LOAD(fmi2FreeInstance)
     fmi2CallbackFunctions cb = {logger, calloc, free, NULL, NULL};
-    fmi2Component c = fmi2Instantiate("c_host", fmi2CoSimulation, argv[3], argv[2], &cb, fmi2False, fmi2True);
+    fmi2Component c = fmi2Instantiate("c_host", fmi2CoSimulation, argv[3], argv[2], &cb, fmi2False, fmi2False);
     if (!c) {
         fprintf(stderr, "fmi2Instantiate failed\n");
-        _exit(4);
+        return 4;
     }
     int steps = atoi(argv[4]), rc = 0;
     double dt = atof(argv[5]), t = 0.0;
@@ -69,6 +79,12 @@ int main(int argc, char **argv)
     } else {
         fmi2GetReal(c, out, 3, y);
         printf("%.17g %.17g %.17g %.17g\n", t, y[0], y[1], y[2]);
+        if (argc == 14) {
+            const fmi2ValueReference fixed = (fmi2ValueReference)atoi(argv[13]), bad = 999999;
+            fmi2Real v = 1.0;
+            printf("PROBE set-fixed-after-init %d\n", (int)fmi2SetReal(c, &fixed, 1, &v));
+            printf("PROBE get-bad-vr %d\n", (int)fmi2GetReal(c, &bad, 1, &v));
+        }
         for (int i = 0; i < steps; i++) {
             if (fmi2DoStep(c, t, dt, fmi2True) != fmi2OK) {
                 rc = 6;
@@ -81,6 +97,5 @@ int main(int argc, char **argv)
         fmi2Terminate(c);
     }
     fmi2FreeInstance(c);
-    fflush(stderr);
-    _exit(rc);
+    return rc;
 }

@@ -1,0 +1,600 @@
+"""Python side of torquedrag's native FMI 2.0 binary (fmu_src/native/fmi2_native.c); packed as resources/fmi2_bridge.py.
+
+The C binary forwards every fmi2* call here with plain types (ints, floats, str and the addresses of the
+host's arrays, read and written with ctypes).  This module
+
+- decodes the resource URI (file: URI, percent-encoding, UTF-8) and checks the GUID against the unzipped
+  modelDescription.xml, whose variable table (value reference, type, causality, variability, initial,
+  min/max) it reads at instantiation;
+- loads each build's packed code under its own names: a parent package ``_torquedrag_fmu_<key>`` (key from
+  the GUID, itself a hash of the FMU's content) whose ``__path__`` is that FMU's resources folder, so the
+  packed ``torquedrag`` and ``pythonfmu`` import as ``_torquedrag_fmu_<key>.torquedrag`` etc.  The adapter
+  script runs with an ``__import__`` that maps its absolute ``torquedrag``/``pythonfmu`` imports there, so two
+  builds in one process each run their own code, and ``sys.path`` is never touched per instance;
+- enforces the FMI 2.0 co-simulation state machine (FMI 2.0.4 standard, section 4.2.4 and the table
+  of allowed calls in 2.2.7): illegal calls return fmi2Error with a logged reason, fmi2Discard only when
+  the adapter says the step could not be completed (``step_discarded`` attribute, see below);
+- drives the adapter's pythonfmu ``Fmi2Slave`` subclass as pythonfmu 0.7's own wrapper does (same
+  constructor keywords, ``set_real``/``get_real``..., ``do_step``, ``_get_fmu_state``...);
+- forwards log messages: fmi2Error/fmi2Fatal always (also with loggingOn = false), the others only when
+  logging is on and the category is enabled; the category is never NULL.
+
+Adapter protocol: ``do_step`` returns True (fmi2OK) or False.  False means fmi2Error (the step was refused,
+e.g. invalid inputs or parameters) unless the adapter set ``self.step_discarded = True`` before returning,
+which means the step could not be completed (fmi2Discard, e.g. the bit would reach the surface).
+An exception escaping an adapter method is fmi2Error with the traceback logged, never fmi2Fatal.
+"""
+from __future__ import annotations
+
+import builtins
+import ctypes
+import hashlib
+import importlib.machinery
+import importlib.util
+import json
+import math
+import os
+import site
+import sys
+import traceback
+import urllib.parse
+from xml.etree import ElementTree as ET
+
+OK, WARNING, DISCARD, ERROR, FATAL, PENDING = range(6)
+_STATUS_NAME = {OK: "ok", WARNING: "warning", DISCARD: "discard", ERROR: "error", FATAL: "fatal"}
+REAL, INTEGER, BOOLEAN, STRING = range(4)
+_KIND_NAME = {REAL: "Real", INTEGER: "Integer", BOOLEAN: "Boolean", STRING: "String"}
+#: modelDescription type element -> the fmi2Get/Set family that accesses it
+_XML_KIND = {"Real": REAL, "Integer": INTEGER, "Enumeration": INTEGER, "Boolean": BOOLEAN, "String": STRING}
+INSTANTIATED, INIT, STEP_COMPLETE, STEP_FAILED, TERMINATED, ERROR_STATE = (
+    "instantiated", "initializationMode", "stepComplete", "stepFailed", "terminated", "error")
+#: packages packed in resources/ that adapters import by absolute name; mapped per build
+PACKED_TOP_LEVEL = ("torquedrag", "pythonfmu")
+PYTHON_JSON = "python.json"
+ENV_PYTHONPATH = "TORQUEDRAG_FMU_PYTHONPATH"
+_LOG_FN = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_char_p)
+
+
+class FmiCallError(Exception):
+    """An illegal call: the FMI function returns fmi2Error and logs this message."""
+
+
+# ---------------------------------------------------------------------------------------------- resources
+def resource_path(uri: str) -> str:
+    """Local folder of an FMI resource location: ``file:///a/b%23c`` -> ``/a/b#c`` (RFC 8089, UTF-8).
+
+    Accepts ``file:/p``, ``file:///p``, ``file://localhost/p`` and, leniently, a plain path.
+    """
+    if not uri.lower().startswith("file:"):
+        return uri
+    parts = urllib.parse.urlsplit(uri)
+    if parts.netloc not in ("", "localhost"):
+        raise FmiCallError(f"fmi2Instantiate: resource location {uri!r} is on host {parts.netloc!r}; "
+                           "only local file: URIs are supported (unzip the FMU on this machine)")
+    path = urllib.parse.unquote(parts.path, encoding="utf-8", errors="surrogateescape")
+    if os.name == "nt" and len(path) > 2 and path[0] == "/" and path[2] == ":":
+        path = path[1:]
+    return path.rstrip("/") or "/"
+
+
+def setup_site(resources: str, initialised_here: bool) -> list[str]:
+    """Make the build environment's packages importable (once per process; never grows sys.path again).
+
+    When this library initialised the interpreter (a non-Python host), the site directories recorded
+    at build time in ``resources/python.json`` are added (with their .pth files) ahead of the
+    interpreter's own site-packages.  ``TORQUEDRAG_FMU_PYTHONPATH`` (os.pathsep-separated) is added
+    first in every host.  Returns the folders added now.
+    """
+    wanted = [p for p in os.environ.get(ENV_PYTHONPATH, "").split(os.pathsep) if p]
+    if initialised_here:
+        try:
+            with open(os.path.join(resources, PYTHON_JSON), encoding="utf-8") as f:
+                wanted += list(json.load(f).get("site_dirs", []))
+        except FileNotFoundError:
+            pass
+    added = []
+    for d in wanted:
+        if d in sys.path or not os.path.isdir(d):
+            continue
+        before = list(sys.path)
+        site.addsitedir(d)
+        new = [p for p in sys.path if p not in before]
+        rest = [p for p in sys.path if p in before]
+        first_site = next((i for i, p in enumerate(rest) if p.rstrip("/").endswith(("site-packages", "dist-packages"))
+                           and p not in added), len(rest))
+        sys.path[:] = rest[:first_site] + new + rest[first_site:]
+        added += new
+    return added
+
+
+# ---------------------------------------------------------------------------------------------- the XML
+class Variable:
+    __slots__ = ("vr", "name", "kind", "xml_type", "causality", "variability", "initial", "min", "max", "items")
+
+    def describe(self) -> str:
+        return f"'{self.name}' (vr {self.vr}, {self.causality} {self.variability} {self.xml_type})"
+
+
+def _default_initial(causality: str, variability: str) -> str | None:
+    """FMI 2.0 table of the default 'initial' (section 2.2.7)."""
+    if causality in ("input", "independent"):
+        return None
+    if variability == "constant":
+        return "exact"
+    if causality == "parameter":
+        return "exact"
+    return "calculated"
+
+
+def read_model_description(path: str) -> tuple[ET.Element, dict[int, list[Variable]]]:
+    """Root element and the variables per value reference (aliases share one) of modelDescription.xml."""
+    root = ET.parse(path).getroot()
+    types = {t.get("name"): next(iter(t), None) for t in root.iterfind("TypeDefinitions/SimpleType")}
+    table: dict[int, list[Variable]] = {}
+    for sv in root.iterfind("ModelVariables/ScalarVariable"):
+        elem = next(iter(sv))
+        v = Variable()
+        v.vr, v.name, v.xml_type = int(sv.get("valueReference")), sv.get("name"), elem.tag
+        v.kind = _XML_KIND[elem.tag]
+        v.causality = sv.get("causality", "local")
+        v.variability = sv.get("variability", "discrete" if elem.tag != "Real" else "continuous")
+        v.initial = sv.get("initial", _default_initial(v.causality, v.variability))
+        declared = types.get(elem.get("declaredType"))
+        lim = {}
+        for key in ("min", "max"):
+            text = elem.get(key, declared.get(key) if declared is not None else None)
+            lim[key] = None if text is None else float(text)
+        v.min, v.max = lim["min"], lim["max"]
+        v.items = None
+        if elem.tag == "Enumeration" and declared is not None:
+            v.items = {int(i.get("value")): i.get("name") for i in declared.iterfind("Item")}
+        table.setdefault(v.vr, []).append(v)
+    return root, table
+
+
+# ---------------------------------------------------------------------------------------------- builds
+class Build:
+    """One FMU build's code, loaded under its own module names (see the module docstring)."""
+
+    def __init__(self, key: str, resources: str, module_name: str):
+        self.key, self.resources, self.module_name = key, resources, module_name
+        self.package = f"_torquedrag_fmu_{key}"
+        spec = importlib.machinery.ModuleSpec(self.package, None, is_package=True)
+        spec.submodule_search_locations = [resources]
+        parent = importlib.util.module_from_spec(spec)
+        parent.__doc__ = f"torquedrag FMU build {key}: packed code from {resources}"
+        sys.modules[self.package] = parent
+        try:
+            self.builtins = dict(builtins.__dict__, __import__=self._import)
+            name = f"{self.package}.{module_name}"
+            mspec = importlib.util.spec_from_file_location(name, os.path.join(resources, module_name + ".py"))
+            module = importlib.util.module_from_spec(mspec)
+            module.__dict__["__builtins__"] = self.builtins
+            sys.modules[name] = module
+            mspec.loader.exec_module(module)
+            self.module = module
+            base = sys.modules[f"{self.package}.pythonfmu.fmi2slave"].Fmi2Slave
+            found = [c for c in vars(module).values() if isinstance(c, type) and issubclass(c, base)
+                     and c is not base and c.__module__ == name]
+            if not found:
+                raise FmiCallError(f"fmi2Instantiate: {module_name}.py in {resources} defines no Fmi2Slave subclass")
+            self.slave_class = max(found, key=lambda c: len(c.__mro__))
+        except BaseException:
+            for m in [m for m in sys.modules if m == self.package or m.startswith(self.package + ".")]:
+                del sys.modules[m]
+            raise
+
+    def _import(self, name, globals=None, locals=None, fromlist=(), level=0):
+        if level == 0 and name.partition(".")[0] in PACKED_TOP_LEVEL:
+            full = f"{self.package}.{name}"
+            module = builtins.__import__(full, globals, locals, fromlist, 0)
+            return module if fromlist else sys.modules[f"{self.package}.{name.partition('.')[0]}"]
+        return builtins.__import__(name, globals, locals, fromlist, level)
+
+
+_BUILDS: dict[str, Build] = {}
+
+
+def build_for(guid: str, resources: str) -> Build:
+    """This GUID's build (loaded once per process; the GUID is a hash of the FMU's content)."""
+    key = hashlib.sha256(guid.encode("utf-8")).hexdigest()[:16]
+    b = _BUILDS.get(key)
+    if b is None:
+        try:
+            with open(os.path.join(resources, "slavemodule.txt"), encoding="utf-8") as f:
+                module_name = f.readline().strip()
+        except OSError as e:
+            raise FmiCallError(f"fmi2Instantiate: cannot read the adapter's name from {resources}/slavemodule.txt "
+                               f"({e}); is this a torquedrag FMU, completely unzipped?") from None
+        b = _BUILDS[key] = Build(key, resources, module_name)
+    return b
+
+
+# ---------------------------------------------------------------------------------------------- instances
+def _escape(msg: str) -> bytes:
+    """Messages are printf formats to the host (FMI 2.0, 2.1.5): a literal '%' is written '%%'."""
+    return msg.replace("%", "%%").encode("utf-8", "replace")
+
+
+class Instance:
+    """One fmi2Component: the state machine around one adapter instance."""
+
+    def __init__(self, uri, guid, name, fmu_type, visible, logging_on, log_fn, comp, initialised_here):
+        self._log_fn = _LOG_FN(log_fn)
+        self._comp = comp
+        self.name = name
+        self.logging_on = bool(logging_on)
+        self.categories: set[str] | None = None  # None = all
+        self.state = None
+        self.slave = None
+        self._strings: list = []
+        self._states: dict[int, tuple] = {}
+        self._serialized: dict[int, bytes] = {}
+        self._next_state = 1
+        self.last_successful_time = 0.0
+        self.resources = resource_path(uri)
+        # the unzipped FMU's modelDescription.xml, else the build's copy in resources/ (fmpy unzips only
+        # binaries/ and resources/); the GUID check below compares against the one that is read
+        md_path = os.path.join(os.path.dirname(self.resources), "modelDescription.xml")
+        if not os.path.isfile(md_path):
+            md_path = os.path.join(self.resources, "modelDescription.xml")
+        if not os.path.isfile(md_path):
+            raise FmiCallError(f"fmi2Instantiate: no modelDescription.xml next to or in {self.resources!r} (resource "
+                               f"location {uri!r}); give the URI of the unzipped FMU's resources folder")
+        setup_site(self.resources, initialised_here)
+        root, self.variables = read_model_description(md_path)
+        self.log_category_names = {c.get("name") for c in root.iterfind("LogCategories/Category")}
+        xml_guid = root.get("guid")
+        if guid != xml_guid:
+            raise FmiCallError(f"fmi2Instantiate: GUID {guid!r} does not match {xml_guid!r} in {md_path}: "
+                               "the master read another FMU's modelDescription.xml; re-import the FMU")
+        if fmu_type != 1:
+            raise FmiCallError("fmi2Instantiate: this FMU supports co-simulation only (fmuType = fmi2CoSimulation), "
+                               "not model exchange")
+        self.visible = bool(visible)
+        self.build = build_for(guid, self.resources)
+        self._new_slave()
+
+    # ------------------------------------------------------------------ plumbing
+    def log(self, status: int, msg: str, category: str | None = None) -> None:
+        if category is None:
+            category = f"logStatus{_STATUS_NAME.get(status, 'error').capitalize()}"
+            if category not in self.log_category_names:
+                category = "logAll"
+        if status < ERROR:
+            if not self.logging_on or (self.categories is not None and category not in self.categories
+                                       and "logAll" not in self.categories):
+                return
+        self._log_fn(self._comp, int(status), category.encode("utf-8"), _escape(msg))
+
+    def _drain(self) -> int:
+        """Forward the adapter's queued messages; returns the worst status among them."""
+        worst = OK
+        if self.slave is None:
+            return worst
+        queue = self.slave.log_queue
+        while queue:
+            m = queue.pop(0)
+            status = int(m.status)
+            worst = max(worst, status)
+            self.log(status, str(m.msg), m.category or None)
+        return worst
+
+    def call(self, fn_name: str, allowed, fn, *args):
+        """Run ``fn(*args)`` if the state allows ``fn_name``; exceptions -> fmi2Error with the reason logged."""
+        try:
+            if self.state not in allowed:
+                raise FmiCallError(f"{fn_name} is not allowed in state {self.state} (FMI 2.0 co-simulation "
+                                   f"state machine; allowed in: {', '.join(allowed)})")
+            status = fn(*args)
+            self._drain()
+            return OK if status is None else status
+        except FmiCallError as e:
+            self._drain()
+            self.log(ERROR, f"{self.name}: {e}")
+            return ERROR
+        except Exception as e:
+            self._drain()
+            self.log(ERROR, f"{self.name}: {fn_name} failed: {type(e).__name__}: {e}\n{traceback.format_exc()}")
+            return ERROR
+
+    def _new_slave(self) -> None:
+        self.slave = self.build.slave_class(instance_name=self.name, resources=self.resources, visible=self.visible)
+        self.state = INSTANTIATED
+        self._drain()
+
+    # ------------------------------------------------------------------ life cycle
+    def setup_experiment(self, tol_defined, tol, start, stop_defined, stop):
+        def run():
+            self.last_successful_time = float(start)
+            self.slave.setup_experiment(float(start), float(stop) if stop_defined else None,
+                                        float(tol) if tol_defined else None)
+        return self.call("fmi2SetupExperiment", (INSTANTIATED,), run)
+
+    def enter_initialization_mode(self):
+        def run():
+            self.slave.enter_initialization_mode()
+            self.state = INIT
+        return self.call("fmi2EnterInitializationMode", (INSTANTIATED,), run)
+
+    def exit_initialization_mode(self):
+        def run():
+            try:
+                self.slave.exit_initialization_mode()
+            except Exception as e:
+                self.state = ERROR_STATE
+                raise FmiCallError(f"fmi2ExitInitializationMode failed ({type(e).__name__}: {e}); "
+                                   "only fmi2Reset or fmi2FreeInstance are allowed now") from None
+            self.state = STEP_COMPLETE
+        return self.call("fmi2ExitInitializationMode", (INIT,), run)
+
+    def do_step(self, t, h, no_set_prior):
+        def run():
+            if not (math.isfinite(h) and h > 0):
+                raise FmiCallError(f"fmi2DoStep: communicationStepSize = {h!r} must be > 0")
+            self.slave.__dict__.pop("step_discarded", None)
+            try:
+                ok = self.slave.do_step(float(t), float(h))
+            except Exception as e:
+                self.state = ERROR_STATE
+                raise FmiCallError(f"fmi2DoStep at t = {t!r} s raised {type(e).__name__}: {e}\n"
+                                   f"{traceback.format_exc()}") from None
+            if ok:
+                self.last_successful_time = float(t) + float(h)
+                return OK
+            if self.slave.__dict__.pop("step_discarded", False):
+                self.state = STEP_FAILED
+                return DISCARD
+            return ERROR  # refused (the adapter logged why), nothing changed: the instance stays usable
+        return self.call("fmi2DoStep", (STEP_COMPLETE,), run)
+
+    def terminate(self):
+        def run():
+            self.slave.terminate()
+            self.state = TERMINATED
+        return self.call("fmi2Terminate", (STEP_COMPLETE, STEP_FAILED), run)
+
+    def reset(self):
+        return self.call("fmi2Reset", (INSTANTIATED, INIT, STEP_COMPLETE, STEP_FAILED, TERMINATED, ERROR_STATE),
+                         self._new_slave)
+
+    def free(self):
+        self._drain()
+        self.slave = None
+        self._states.clear()
+        self._serialized.clear()
+        return OK
+
+    def set_debug_logging(self, on, n, cats_addr):
+        def run():
+            names = [ctypes.c_char_p.from_address(cats_addr + i * ctypes.sizeof(ctypes.c_char_p)).value
+                     for i in range(n)] if n else []
+            names = [b.decode("utf-8", "replace") if b is not None else "" for b in names]
+            unknown = [c for c in names if c not in self.log_category_names]
+            if unknown:
+                raise FmiCallError(f"fmi2SetDebugLogging: unknown log categories {unknown}; "
+                                   f"known: {sorted(self.log_category_names)}")
+            self.logging_on = bool(on)
+            self.categories = set(names) if names else None
+        return self.call("fmi2SetDebugLogging", (INSTANTIATED, INIT, STEP_COMPLETE, STEP_FAILED, TERMINATED,
+                                                 ERROR_STATE), run)
+
+    # ------------------------------------------------------------------ variables
+    def _lookup(self, fn: str, kind: int, vr: int) -> Variable:
+        vs = self.variables.get(vr)
+        if not vs:
+            raise FmiCallError(f"{fn}: value reference {vr} does not exist (valid: "
+                               f"{min(self.variables)}..{max(self.variables)}, see modelDescription.xml)")
+        for v in vs:
+            if v.kind == kind:
+                return v
+        raise FmiCallError(f"{fn}: value reference {vr} is {vs[0].describe()}, not {_KIND_NAME[kind]}: "
+                           f"use fmi2Get/Set{_KIND_NAME[vs[0].kind]}")
+
+    def _settable(self, fn: str, v: Variable) -> None:
+        why = None
+        if v.causality == "output":
+            why = "it is an output, computed by the FMU"
+        elif v.causality == "independent":
+            why = "it is the independent variable (time)"
+        elif v.variability == "constant":
+            why = "it is a constant"
+        elif v.causality == "input":
+            if self.state not in (INSTANTIATED, INIT, STEP_COMPLETE):
+                why = f"inputs can be set only before fmi2Terminate (state: {self.state})"
+        elif v.initial == "calculated":
+            why = "it is calculated by the FMU (initial = calculated)"
+        elif self.state == INSTANTIATED:
+            if v.initial not in ("exact", "approx"):
+                why = "only variables with initial = exact or approx can be set before initialization"
+        elif self.state == INIT:
+            if v.initial != "exact":
+                why = "in initialization mode only inputs and variables with initial = exact can be set"
+        elif self.state == STEP_COMPLETE:
+            if not (v.causality == "parameter" and v.variability == "tunable"):
+                why = (f"a {v.variability} {v.causality} can only be set before fmi2ExitInitializationMode; "
+                       "after initialization only inputs and tunable parameters can be set")
+        else:
+            why = f"no variable can be set in state {self.state}"
+        if why:
+            raise FmiCallError(f"{fn}: cannot set {v.describe()}: {why} (FMI 2.0, section 2.2.7); "
+                               "the value was not changed")
+
+    def _check_value(self, fn: str, v: Variable, value) -> None:
+        if v.kind == REAL and not math.isfinite(value):
+            raise FmiCallError(f"{fn}: {v.describe()} = {value!r}: not a finite number; the value was not changed "
+                               "(set a finite value)")
+        if v.kind in (REAL, INTEGER):
+            if (v.min is not None and value < v.min) or (v.max is not None and value > v.max):
+                raise FmiCallError(f"{fn}: {v.describe()} = {value!r} is outside [min, max] = [{v.min}, {v.max}] "
+                                   "of modelDescription.xml; the value was not changed")
+            if v.items is not None and int(value) not in v.items:
+                raise FmiCallError(f"{fn}: {v.describe()} = {value!r} is not one of the enumeration's items "
+                                   f"{sorted(v.items)}; the value was not changed")
+
+    def _slave_kind(self, v: Variable) -> int:
+        """The pythonfmu type the adapter registered (an XML Boolean/Enumeration may be an Integer there)."""
+        sv = self.slave.vars.get(v.vr)
+        name = type(sv).__name__ if sv is not None else ""
+        return {"Real": REAL, "Integer": INTEGER, "Boolean": BOOLEAN, "String": STRING}.get(name, v.kind)
+
+    _CTYPE = {REAL: ctypes.c_double, INTEGER: ctypes.c_int, BOOLEAN: ctypes.c_int, STRING: ctypes.c_char_p}
+    _GET = {REAL: "get_real", INTEGER: "get_integer", BOOLEAN: "get_boolean", STRING: "get_string"}
+    _SET = {REAL: "set_real", INTEGER: "set_integer", BOOLEAN: "set_boolean", STRING: "set_string"}
+
+    def get(self, kind, vr_addr, n, values_addr):
+        fn = f"fmi2Get{_KIND_NAME[kind]}"
+
+        def run():
+            if n == 0:
+                return
+            vrs = list((ctypes.c_uint * n).from_address(vr_addr))
+            vs = [self._lookup(fn, kind, vr) for vr in vrs]
+            out = []
+            for v in vs:
+                sk = self._slave_kind(v)
+                out.append(getattr(self.slave, self._GET[sk])([v.vr])[0])
+            arr = (self._CTYPE[kind] * n).from_address(values_addr)
+            if kind == STRING:
+                self._strings = [ctypes.create_string_buffer(str(x).encode("utf-8")) for x in out]
+                ptrs = (ctypes.c_void_p * n).from_address(values_addr)
+                for i, buf in enumerate(self._strings):
+                    ptrs[i] = ctypes.addressof(buf)
+            elif kind == REAL:
+                for i, x in enumerate(out):
+                    arr[i] = float(x)
+            else:
+                for i, x in enumerate(out):
+                    arr[i] = int(x)
+        return self.call(fn, (INSTANTIATED, INIT, STEP_COMPLETE, STEP_FAILED, TERMINATED, ERROR_STATE), run)
+
+    def set(self, kind, vr_addr, n, values_addr):
+        fn = f"fmi2Set{_KIND_NAME[kind]}"
+
+        def run():
+            if n == 0:
+                return
+            vrs = list((ctypes.c_uint * n).from_address(vr_addr))
+            raw = list((self._CTYPE[kind] * n).from_address(values_addr))
+            if kind == STRING:
+                if any(r is None for r in raw):
+                    raise FmiCallError(f"{fn}: a NULL string; the values were not changed")
+                raw = [r.decode("utf-8", "surrogateescape") for r in raw]
+            elif kind == BOOLEAN:
+                raw = [r != 0 for r in raw]
+            vs = [self._lookup(fn, kind, vr) for vr in vrs]
+            for v, x in zip(vs, raw):  # every value is checked before any is applied
+                self._settable(fn, v)
+                self._check_value(fn, v, x)
+            for v, x in zip(vs, raw):
+                sk = self._slave_kind(v)
+                getattr(self.slave, self._SET[sk])([v.vr], [int(x) if sk == INTEGER else x])
+        return self.call(fn, (INSTANTIATED, INIT, STEP_COMPLETE, STEP_FAILED, TERMINATED, ERROR_STATE), run)
+
+    # ------------------------------------------------------------------ FMU state
+    _ANY = (INSTANTIATED, INIT, STEP_COMPLETE, STEP_FAILED, TERMINATED)
+    _HEADER = b"torquedrag-fmu-state-1\n"
+
+    def _store(self, entry) -> int:
+        handle = self._next_state
+        self._next_state += 1
+        self._states[handle] = entry
+        return handle
+
+    def get_fmu_state(self, handle_addr):
+        def run():
+            handle = ctypes.c_void_p.from_address(handle_addr)
+            entry = (self.slave._get_fmu_state(), self.state, self.last_successful_time)
+            if handle.value and handle.value in self._states:
+                self._states[handle.value] = entry
+            else:
+                handle.value = self._store(entry)
+        return self.call("fmi2GetFMUstate", self._ANY, run)
+
+    def set_fmu_state(self, handle):
+        def run():
+            if handle not in self._states:
+                raise FmiCallError(f"fmi2SetFMUstate: unknown FMU state {handle:#x} (freed, or of another instance)")
+            state, machine, t = self._states[handle]
+            self.slave._set_fmu_state(state)
+            self.state, self.last_successful_time = machine, t
+        return self.call("fmi2SetFMUstate", self._ANY, run)
+
+    def free_fmu_state(self, handle_addr):
+        def run():
+            handle = ctypes.c_void_p.from_address(handle_addr)
+            if handle.value:
+                if self._states.pop(handle.value, None) is None:
+                    raise FmiCallError(f"fmi2FreeFMUstate: unknown FMU state {handle.value:#x}")
+                self._serialized.pop(handle.value, None)
+            handle.value = None
+        return self.call("fmi2FreeFMUstate", self._ANY + (ERROR_STATE,), run)
+
+    def _bytes(self, handle) -> bytes:
+        if handle not in self._states:
+            raise FmiCallError(f"unknown FMU state {handle:#x}")
+        if handle not in self._serialized:
+            state, machine, t = self._states[handle]
+            meta = json.dumps({"state": machine, "last_successful_time": t}).encode("utf-8")
+            self._serialized[handle] = self._HEADER + meta + b"\n" + self.slave._fmu_state_to_bytes(state)
+        return self._serialized[handle]
+
+    def serialized_size(self, handle, size_addr):
+        def run():
+            ctypes.c_size_t.from_address(size_addr).value = len(self._bytes(handle))
+        return self.call("fmi2SerializedFMUstateSize", self._ANY, run)
+
+    def serialize(self, handle, buf_addr, size):
+        def run():
+            data = self._bytes(handle)
+            if size < len(data):
+                raise FmiCallError(f"fmi2SerializeFMUstate: buffer of {size} bytes, {len(data)} needed "
+                                   "(call fmi2SerializedFMUstateSize first)")
+            ctypes.memmove(buf_addr, data, len(data))
+        return self.call("fmi2SerializeFMUstate", self._ANY, run)
+
+    def deserialize(self, buf_addr, size, handle_addr):
+        def run():
+            data = ctypes.string_at(buf_addr, size)
+            if not data.startswith(self._HEADER):
+                raise FmiCallError("fmi2DeSerializeFMUstate: these bytes are not a torquedrag FMU state")
+            meta, _, body = data[len(self._HEADER):].partition(b"\n")
+            meta = json.loads(meta)
+            entry = (self.slave._fmu_state_from_bytes(body), meta["state"], meta["last_successful_time"])
+            handle = ctypes.c_void_p.from_address(handle_addr)
+            if handle.value and handle.value in self._states:
+                self._states[handle.value] = entry
+                self._serialized.pop(handle.value, None)
+            else:
+                handle.value = self._store(entry)
+        return self.call("fmi2DeSerializeFMUstate", self._ANY, run)
+
+    # ------------------------------------------------------------------ status and unsupported calls
+    def get_status(self, kind, which, value_addr):
+        def run():
+            if kind == REAL and which == 2:  # fmi2LastSuccessfulTime
+                ctypes.c_double.from_address(value_addr).value = self.last_successful_time
+                return
+            if kind == BOOLEAN and which == 3:  # fmi2Terminated: the slave never asks to stop
+                ctypes.c_int.from_address(value_addr).value = 0
+                return
+            raise FmiCallError(f"fmi2Get{_KIND_NAME.get(kind, '')}Status(kind {which}) is not supported: this FMU "
+                               "has no asynchronous doStep (fmi2Pending is never returned)")
+        return self.call("fmi2GetStatus", self._ANY + (ERROR_STATE,), run)
+
+    def unsupported(self, fn_name):
+        self.log(ERROR, f"{self.name}: {fn_name} is not supported by this FMU (see modelDescription.xml's "
+                        "capability flags)")
+        return ERROR
+
+
+def instantiate(uri, guid, name, fmu_type, visible, logging_on, log_fn, comp, initialised_here):
+    """fmi2Instantiate: an Instance, or None after logging why (the C side then returns NULL)."""
+    try:
+        return Instance(uri, guid, name, fmu_type, visible, logging_on, log_fn, comp, initialised_here)
+    except FmiCallError as e:
+        msg = f"{name}: {e}"
+    except Exception as e:
+        msg = f"{name}: fmi2Instantiate failed: {type(e).__name__}: {e}\n{traceback.format_exc()}"
+    _LOG_FN(log_fn)(comp, ERROR, b"logStatusError", _escape(msg))
+    return None

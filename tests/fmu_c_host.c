@@ -3,7 +3,8 @@
  *
  *   fmu_c_host SO RESOURCE_URI GUID STEPS DT VR_A A VR_RPM RPM VR_OUT1 VR_OUT2 VR_OUT3 [VR_FIXED]
  *
- * dlopens an unzipped FMU's binary (no Python set-up of any kind), instantiates with loggingOn = false,
+ * dlopens an unzipped FMU's binary (no Python set-up of any kind), instantiates with loggingOn = false
+ * (true if the environment variable FMU_C_HOST_LOGGING is set),
  * sets two Real inputs, initializes, does STEPS steps of DT s and prints "t y1 y2 y3" after
  * initialization and after every step.  Every log message goes to stderr as
  * "LOG <instance> <status> <category> <message>"; a NULL category is printed as "NULL-CATEGORY".
@@ -15,6 +16,7 @@
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "fmi2Functions.h"
 
@@ -60,7 +62,8 @@ int main(int argc, char **argv)
     LOAD(fmi2Terminate)
     LOAD(fmi2FreeInstance)
     fmi2CallbackFunctions cb = {logger, calloc, free, NULL, NULL};
-    fmi2Component c = fmi2Instantiate("c_host", fmi2CoSimulation, argv[3], argv[2], &cb, fmi2False, fmi2False);
+    fmi2Component c = fmi2Instantiate("c_host", fmi2CoSimulation, argv[3], argv[2], &cb, fmi2False,
+                                     getenv("FMU_C_HOST_LOGGING") ? fmi2True : fmi2False);
     if (!c) {
         fprintf(stderr, "fmi2Instantiate failed\n");
         return 4;

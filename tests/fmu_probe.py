@@ -162,15 +162,23 @@ class _Instance:
 
 def _run_until_refused(inst, dt, n, change_at=None, **change):
     """Step up to n times; apply ``change`` before step ``change_at``; stop at the first refused step."""
+    from fmpy.fmi1 import FMICallException
+
     before = None
     for i in range(n):
         if i == change_at:
-            inst.set(**change)
+            before = inst.outputs()
+            try:
+                inst.set(**change)
+            except FMICallException as e:  # the native bridge refuses a NaN input at fmi2SetReal (fmi2Error)
+                return {"refused_at_step": i, "refused_at": "set", "status": int(e.status), "before": before,
+                        "after": inst.outputs()}
         before = inst.outputs()
         status = inst.step(i * dt, dt)
         if status != 0:
-            return {"refused_at_step": i, "status": status, "before": before, "after": inst.outputs()}
-    return {"refused_at_step": None, "status": 0, "before": before, "after": inst.outputs()}
+            return {"refused_at_step": i, "refused_at": "step", "status": status, "before": before,
+                    "after": inst.outputs()}
+    return {"refused_at_step": None, "refused_at": None, "status": 0, "before": before, "after": inst.outputs()}
 
 
 def cmd_bad(fmu: str, spec: dict) -> dict:
@@ -197,7 +205,7 @@ def cmd_bad(fmu: str, spec: dict) -> dict:
         r = _run_until_refused(inst, 0.1, 50)
         inst.close()
         cases["pulled_out"] = {**r, "logs": inst.logs}
-        # a missing scenario file: exitInitializationMode fails (pythonfmu reports fmi2Fatal); only free it
+        # a missing scenario file: exitInitializationMode fails with fmi2Error; only free it
         inst = _Instance(d, md, "bad_scenario")
         try:
             inst.init(scenario_file="/nonexistent/scenario.toml")

@@ -309,7 +309,8 @@ def fmpy_trip(built):
 @pytest.mark.integration
 def test_fmpy_trip_out_matches_solve_and_paper(fmpy_trip, paper):
     r = fmpy_trip
-    assert "resources" in r["torquedrag"]       # the FMU ran its packed torquedrag copy
+    assert r["torquedrag"] is None              # the host's torquedrag is never imported: the FMU's own copy
+    assert any("resources/torquedrag" in m for _, m in r["logs"])   # runs, under a per-build module name
     t = np.array(r["time"])
     hook, torque, depth = (np.array(r[k]) for k in ("hookload", "surface_torque", "bit_depth"))
     TD = paper.axis.total_md_m
@@ -387,15 +388,19 @@ def test_parameters_and_another_scenario_file(built, tmp_path):
 
 
 @pytest.mark.integration
-def test_bad_inputs_discard_log_and_keep_outputs(built):
+def test_bad_inputs_error_or_discard_log_and_keep_outputs(built):
+    """Invalid inputs/parameters: fmi2Error (3); a step the bit cannot complete: fmi2Discard (2)."""
     cases = probe("bad", built["fmu"], {"a": A_NU2})
-    expect = {"nan_velocity": "axial_velocity", "huge_rpm": "rpm", "bad_friction": "friction_factor",
-              "pulled_out": "bit_depth"}
-    for name, var in expect.items():
+    expect = {"nan_velocity": ("axial_velocity", 3, "set"), "huge_rpm": ("rpm", 3, "step"),
+              "bad_friction": ("friction_factor", 3, "step"), "pulled_out": ("bit_depth", 2, "step")}
+    for name, (var, status, where) in expect.items():
         c = cases[name]
-        assert c["status"] == 2, name                                    # fmi2Discard
+        assert (c["status"], c["refused_at"]) == (status, where), name
         errors = [m for s, m in c["logs"] if s == 3]                     # fmi2Error messages
-        assert len(errors) == 1 and f"FMU variable '{var}'" in errors[0] and "refused" in errors[0], errors
+        if where == "step":
+            assert len(errors) == 1 and f"FMU variable '{var}'" in errors[0] and "refused" in errors[0], errors
+        else:                                                            # the bridge refused the value itself
+            assert len(errors) == 1 and f"'{var}'" in errors[0] and "not a finite number" in errors[0], errors
         assert c["after"] == c["before"]                                 # outputs keep their last values
         assert all(math.isfinite(v) for v in c["after"].values())
     assert "nan" in [m for s, m in cases["nan_velocity"]["logs"] if s == 3][0]
@@ -422,8 +427,8 @@ def test_fmu_state_round_trip_includes_the_bit_depth(built):
 
 @pytest.mark.integration
 def test_non_python_host_with_ld_preload(built, fmpy_trip, tmp_path):
-    # a bare C host (dlopen): needs libpython preloaded and the venv's bin/ first on PATH (the embedded
-    # interpreter then uses the venv); no PYTHONPATH: the FMU runs its packed torquedrag copy
+    # a bare C host (dlopen) set up the old way (libpython preloaded, the venv's bin/ first on PATH) still
+    # works; tests/test_fmu_native.py runs it with no set-up at all (env -i)
     import importlib.util
     import shutil
     import sysconfig
@@ -452,6 +457,5 @@ def test_non_python_host_with_ld_preload(built, fmpy_trip, tmp_path):
     assert r.returncode == 0, r.stderr[-3000:]
     rows = np.array([[float(x) for x in ln.split()] for ln in r.stdout.splitlines()])
     assert rows.shape == (301, 4)
-    assert f"from {unz / 'resources' / 'torquedrag'}" in r.stderr and "numba kernel" in r.stderr, r.stderr
     for col, k in ((1, "hookload"), (2, "surface_torque"), (3, "bit_depth")):   # same numbers as fmpy's run
         assert np.max(np.abs(rows[:, col] - np.array(fmpy_trip[k])) / np.abs(np.array(fmpy_trip[k]))) < 1e-12, k

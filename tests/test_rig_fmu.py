@@ -58,7 +58,10 @@ f.exitInitializationMode()
 print("INIT OK", flush=True)
 
 def step(t, v):
-    f.setReal([vr[name]], [v])
+    try:
+        f.setReal([vr[name]], [v])
+    except FMICallException as e:      # the FMU refuses the value (e.g. NaN): fmi2Error, old value kept
+        print("SET STATUS", e.status, flush=True)
     try:
         f.doStep(t, 0.1)
         print("STEP OK", flush=True)
@@ -67,7 +70,7 @@ def step(t, v):
 
 step(0.0, value)
 step(0.1, float("nan"))
-step(0.1, value)                       # the instance is still usable after a discard
+step(0.1, value)                       # the instance is still usable after a refused call
 f.terminate()
 f.freeInstance()
 shutil.rmtree(d, ignore_errors=True)
@@ -95,12 +98,9 @@ def at(result: dict, name: str, t: float) -> float:
 
 
 @pytest.fixture(scope="module")
-def fmus(tmp_path_factory):
-    from pythonfmu.builder import FmuBuilder
-
-    dest = tmp_path_factory.mktemp("rig_fmus")
-    return {name: Path(FmuBuilder.build_FMU(FMU_SRC / script, dest=dest, project_files=[PACKAGE]))
-            for name, script in (("Drawworks", "drawworks.py"), ("TopDrive", "top_drive.py"))}
+def fmus(fmu_dir):
+    """The rig FMUs of conftest's session build (build_fmu.py: the native binary, built in a subprocess)."""
+    return {name: fmu_dir / f"{name}.fmu" for name in ("Drawworks", "TopDrive")}
 
 
 EXPECTED = {
@@ -187,20 +187,20 @@ def test_drawworks_fmu_validates_and_follows_the_closed_forms(fmus):
 
 
 @pytest.mark.parametrize("name,input_name,value", [("Drawworks", "hookload", 1e6), ("TopDrive", "rpm_command", 60.0)])
-def test_nan_input_is_discarded_and_the_process_survives(fmus, name, input_name, value):
+def test_nan_input_is_refused_and_the_process_survives(fmus, name, input_name, value):
     proc = run_python(PROBE, str(fmus[name]), input_name, str(value), "-")
     assert proc.returncode == 0, proc.stdout + proc.stderr
     lines = proc.stdout.splitlines()
-    assert [l for l in lines if l.startswith(("STEP", "INIT", "SURVIVED"))] == [
-        "INIT OK", "STEP OK", "STEP STATUS 2", "STEP OK", "SURVIVED"]          # 2 = fmi2Discard
+    assert [l for l in lines if l.startswith(("STEP", "SET", "INIT", "SURVIVED"))] == [
+        "INIT OK", "STEP OK", "SET STATUS 3", "STEP OK", "STEP OK", "SURVIVED"]   # 3 = fmi2Error at fmi2SetReal
     assert any(l.startswith("[ERROR]") and input_name in l and "not a finite number" in l for l in lines)
 
 
 @pytest.mark.parametrize("name,parameter", [("Drawworks", "equivalent_mass_kg"), ("TopDrive", "inertia_kgm2")])
-def test_invalid_parameter_is_logged_and_steps_are_discarded(fmus, name, parameter):
+def test_invalid_parameter_is_logged_and_steps_are_refused(fmus, name, parameter):
     proc = run_python(PROBE, str(fmus[name]), EXPECTED[name]["input"][0], "1.0", parameter)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     lines = proc.stdout.splitlines()
     assert any(l.startswith("[ERROR]") and "initialisation failed" in l and parameter in l for l in lines)
     assert [l for l in lines if l.startswith(("STEP", "SURVIVED"))] == [
-        "STEP STATUS 2", "STEP STATUS 2", "STEP STATUS 2", "SURVIVED"]
+        "STEP STATUS 3", "SET STATUS 3", "STEP STATUS 3", "STEP STATUS 3", "SURVIVED"]   # fmi2Error: refused

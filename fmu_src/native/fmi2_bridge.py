@@ -196,16 +196,22 @@ _BUILDS: dict[str, Build] = {}
 
 
 def build_for(guid: str, resources: str) -> Build:
-    """This GUID's build (loaded once per process; the GUID is a hash of the FMU's content)."""
-    key = hashlib.sha256(guid.encode("utf-8")).hexdigest()[:16]
+    """This build's code, loaded once per process; keyed by the GUID (a hash of the FMU's content), the adapter
+    script and the manifest (which holds the packed torquedrag's digest)."""
+    try:
+        with open(os.path.join(resources, "slavemodule.txt"), encoding="utf-8") as f:
+            module_name = f.readline().strip()
+        h = hashlib.sha256(guid.encode("utf-8"))
+        for name in (module_name + ".py", "fmu_manifest.json"):  # also tells hand-edited copies apart
+            if os.path.isfile(os.path.join(resources, name)):
+                with open(os.path.join(resources, name), "rb") as f:
+                    h.update(f.read())
+    except OSError as e:
+        raise FmiCallError(f"fmi2Instantiate: cannot read the adapter's name from {resources}/slavemodule.txt "
+                           f"({e}); is this a torquedrag FMU, completely unzipped?") from None
+    key = h.hexdigest()[:16]
     b = _BUILDS.get(key)
     if b is None:
-        try:
-            with open(os.path.join(resources, "slavemodule.txt"), encoding="utf-8") as f:
-                module_name = f.readline().strip()
-        except OSError as e:
-            raise FmiCallError(f"fmi2Instantiate: cannot read the adapter's name from {resources}/slavemodule.txt "
-                               f"({e}); is this a torquedrag FMU, completely unzipped?") from None
         b = _BUILDS[key] = Build(key, resources, module_name)
     return b
 
@@ -241,9 +247,19 @@ class Instance:
         if not os.path.isfile(md_path):
             raise FmiCallError(f"fmi2Instantiate: no modelDescription.xml next to or in {self.resources!r} (resource "
                                f"location {uri!r}); give the URI of the unzipped FMU's resources folder")
-        setup_site(self.resources, initialised_here)
         root, self.variables = read_model_description(md_path)
         self.log_category_names = {c.get("name") for c in root.iterfind("LogCategories/Category")}
+        added = setup_site(self.resources, initialised_here)
+        np_spec = importlib.util.find_spec("numpy")
+        self.log(OK, f"{name}: Python {sys.version.split()[0]} at {sys.prefix} "
+                     f"({'started by the FMU' if initialised_here else 'of the host'}); numpy from "
+                     f"{os.path.dirname(os.path.dirname(np_spec.origin)) if np_spec else 'NOWHERE (not installed)'}"
+                     f"{'; added to sys.path: ' + ', '.join(added) if added else ''}")
+        missing = [m for m in ("numpy", "scipy") if importlib.util.find_spec(m) is None]
+        if missing:
+            raise FmiCallError(f"fmi2Instantiate: {' and '.join(missing)} not found by Python {sys.version.split()[0]} "
+                               f"({sys.prefix}) on sys.path = {sys.path}; set {ENV_PYTHONPATH} to the site-packages "
+                               "folder of a Python with numpy and scipy (docs/fmu.md, 'Using the FMU in your tool')")
         xml_guid = root.get("guid")
         if guid != xml_guid:
             raise FmiCallError(f"fmi2Instantiate: GUID {guid!r} does not match {xml_guid!r} in {md_path}: "
@@ -575,8 +591,8 @@ class Instance:
             if kind == REAL and which == 2:  # fmi2LastSuccessfulTime
                 ctypes.c_double.from_address(value_addr).value = self.last_successful_time
                 return
-            if kind == BOOLEAN and which == 3:  # fmi2Terminated: the slave never asks to stop
-                ctypes.c_int.from_address(value_addr).value = 0
+            if kind == BOOLEAN and which == 3:  # fmi2Terminated: after a discarded step the slave asks to end
+                ctypes.c_int.from_address(value_addr).value = 1 if self.state == STEP_FAILED else 0
                 return
             raise FmiCallError(f"fmi2Get{_KIND_NAME.get(kind, '')}Status(kind {which}) is not supported: this FMU "
                                "has no asynchronous doStep (fmi2Pending is never returned)")

@@ -8,7 +8,8 @@
  *     $TORQUEDRAG_FMU_LIBPYTHON, else "libpython" of resources/python.json (recorded at build time),
  *     else that file's "soname" on the default library path;
  *   - it initialises the interpreter only if nobody did (Py_InitializeEx(0): no signal handlers), with
- *     PYTHONHOME = $TORQUEDRAG_FMU_PYTHONHOME, else the user's $PYTHONHOME, else "home" of python.json,
+ *     PYTHONHOME = $TORQUEDRAG_FMU_PYTHONHOME, else the user's $PYTHONHOME, else "home" of python.json
+ *     (only with the recorded libpython, and if that folder exists), else Python's own default,
  *     in UTF-8 mode (PEP 540) unless $PYTHONUTF8 says otherwise, and never finalises it (finalising after scipy was imported crashed hosts at exit);
  *   - every fmi2* call takes the GIL (PyGILState_Ensure: any host thread) and forwards plain values and
  *     the addresses of the host's arrays to resources/fmi2_bridge.py, which holds the state machine,
@@ -23,6 +24,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <wchar.h>
 
 #include "fmi2Functions.h"
@@ -125,6 +127,12 @@ static int json_string(const char *text, const char *key, char *out, size_t size
     }
     out[k] = 0;
     return *p == '"';
+}
+
+static int is_dir(const char *path)
+{
+    struct stat st;
+    return stat(path, &st) == 0 && S_ISDIR(st.st_mode);
 }
 
 static int resolve(void *lib)
@@ -233,10 +241,11 @@ static int start_python(char *err, size_t size)
         if (env && *env) candidates[0] = env;
         if (json_string(json, "libpython", lib, sizeof lib)) candidates[1] = lib;
         if (json_string(json, "soname", soname, sizeof soname)) candidates[2] = soname;
-        void *h = NULL;
+        void *h = NULL, *recorded = NULL;
         for (int i = 0; i < 3 && !h; i++) {
             if (!candidates[i]) continue;
             h = dlopen(candidates[i], RTLD_NOW | RTLD_GLOBAL);
+            if (h && i == 1) recorded = h;
             size_t used = strlen(tried);
             if (!h) snprintf(tried + used, sizeof tried - used, "%s  %s (%s: %s)", used ? ";" : "", candidates[i],
                              i == 0 ? "$TORQUEDRAG_FMU_LIBPYTHON" : i == 1 ? "python.json libpython" : "python.json soname",
@@ -258,8 +267,10 @@ static int start_python(char *err, size_t size)
         if (!py.IsInitialized()) {
             const char *henv = getenv("TORQUEDRAG_FMU_PYTHONHOME");
             const char *user = getenv("PYTHONHOME");
+            /* the recorded home belongs to the recorded libpython: only with that one, and only if it exists */
             const char *use = (henv && *henv) ? henv : (user && *user) ? NULL
-                              : (json_string(json, "home", home, sizeof home) ? home : NULL);
+                              : (h == recorded && json_string(json, "home", home, sizeof home) && is_dir(home)) ? home
+                              : NULL;
             if (use) {
                 wchar_t *w = py.DecodeLocale(use, NULL);
                 if (py.SetPythonHome && w) py.SetPythonHome(w); /* w must live as long as Python: never freed */

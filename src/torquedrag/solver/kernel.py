@@ -77,13 +77,16 @@ def _content_keyed_cache():
     here = os.path.abspath(__file__)
     with open(here, "rb") as f:
         digest = hashlib.sha1(f.read()).hexdigest()[:16]
+    # numba's cached code names this module: a copy imported under another name (each FMU build loads
+    # its packed torquedrag as _torquedrag_fmu_<key>.torquedrag) gets its own folder
+    tag = "" if __name__ == "torquedrag.solver.kernel" else "-" + __name__.split(".")[0]
     root = os.environ.get("TORQUEDRAG_NUMBA_CACHE_DIR") or os.path.join(
         nc.AppDirs(appname="numba", appauthor=False).user_cache_dir, "torquedrag")
 
     class _ContentKeyedLocator(nc.UserWideCacheLocator):
         def __init__(self, py_func, py_file):
             super().__init__(py_func, py_file)
-            self._cache_path = os.path.join(root, f"kernel-{digest}")
+            self._cache_path = os.path.join(root, f"kernel-{digest}{tag}")
 
         @classmethod
         def from_function(cls, py_func, py_file):

@@ -1,0 +1,428 @@
+"""The FMUs' own native binary (fmu_src/native/) in real FMI hosts: a plain C host in an empty environment,
+fmpy; the FMI 2.0 status-code rules of the bridge; two builds in one process.
+
+Every FMU runs in a subprocess (never in the process that built it); the builds come from conftest's
+session fixture ``built_fmus``.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+import shutil
+import subprocess
+import sys
+import textwrap
+import urllib.parse
+import zipfile
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+FMUS = ("TorqueDrag.fmu", "Drawworks.fmu", "TopDrive.fmu")
+ODD = "we ird#%é dir"
+
+pytestmark = pytest.mark.integration
+
+
+def _headers() -> str:
+    fmpy = pytest.importorskip("fmpy")
+    return str(Path(fmpy.__file__).parent / "c-code")
+
+
+def _unzip(fmu: Path, dest: Path) -> Path:
+    dest.mkdir(parents=True, exist_ok=True)
+    with zipfile.ZipFile(fmu) as z:
+        z.extractall(dest)
+    return dest
+
+
+def _guid(unzipped: Path) -> str:
+    return re.search(r'guid="([^"]+)"', (unzipped / "modelDescription.xml").read_text(encoding="utf-8")).group(1)
+
+
+def _vrs(unzipped: Path) -> dict[str, int]:
+    text = (unzipped / "modelDescription.xml").read_text(encoding="utf-8")
+    return {m.group(1): int(m.group(2)) for m in re.finditer(r'name="([^"]+)"[^>]*?valueReference="(\d+)"', text)}
+
+
+def _run_py(code: str, timeout=240) -> subprocess.CompletedProcess:
+    """Run ``code`` in a fresh interpreter of this venv (an FMU host that built nothing)."""
+    return subprocess.run([sys.executable, "-c", textwrap.dedent(code)], capture_output=True, text=True,
+                          timeout=timeout, cwd=ROOT)
+
+
+@pytest.fixture(scope="module")
+def c_host(tmp_path_factory):
+    if shutil.which("cc") is None:
+        pytest.skip("no C compiler")
+    exe = tmp_path_factory.mktemp("chost") / "fmu_c_host"
+    subprocess.run(["cc", "-Wall", "-Werror", "-I", _headers(), "-o", str(exe), str(ROOT / "tests" / "fmu_c_host.c"),
+                    "-ldl"], check=True)
+    return exe
+
+
+# ---------------------------------------------------------------------------------------------- the binary
+@pytest.mark.parametrize("name", FMUS)
+def test_binary_links_no_libpython_and_needs_at_most_glibc_2_28(fmu_dir, tmp_path, name):
+    if shutil.which("objdump") is None or shutil.which("readelf") is None:
+        pytest.skip("binutils missing")
+    d = _unzip(fmu_dir / name, tmp_path / name)
+    sos = list((d / "binaries" / "linux64").glob("*.so"))
+    assert len(sos) == 1
+    dyn = subprocess.run(["readelf", "-d", str(sos[0])], capture_output=True, text=True, check=True).stdout
+    needed = re.findall(r"\(NEEDED\)\s+Shared library: \[([^\]]+)\]", dyn)
+    assert needed and not [n for n in needed if "python" in n], needed
+    syms = subprocess.run(["objdump", "-T", str(sos[0])], capture_output=True, text=True, check=True).stdout
+    versions = {tuple(int(x) for x in v.split(".")) for v in re.findall(r"GLIBC_(\d+(?:\.\d+)+)", syms)}
+    assert versions and max(versions) <= (2, 28), max(versions)
+    assert "GLIBCXX" not in syms
+    for fn in ("fmi2Instantiate", "fmi2DoStep", "fmi2GetReal", "fmi2SerializeFMUstate", "fmi2GetRealStatus"):
+        assert re.search(rf"\s{fn}$", syms, re.M), fn
+    rec = json.loads((d / "resources" / "python.json").read_text(encoding="utf-8"))
+    assert Path(rec["libpython"]).is_file() and rec["version"].startswith(f"{sys.version_info[0]}.{sys.version_info[1]}")
+    assert any((Path(p) / "numpy").is_dir() for p in rec["site_dirs"])
+
+
+@pytest.mark.parametrize("name", FMUS)
+def test_fmpy_validate_is_clean(fmu_dir, name):
+    r = _run_py(f"""
+        from fmpy.validation import validate_fmu
+        print(validate_fmu({str(fmu_dir / name)!r}))
+    """)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert r.stdout.strip() == "[]", r.stdout
+
+
+# ---------------------------------------------------------------------------------------------- C host
+def _fmpy_rows(fmu: Path, steps: int, dt: float, a: float, rpm: float) -> list[tuple]:
+    r = _run_py(f"""
+        from fmpy import read_model_description, extract
+        from fmpy.fmi2 import FMU2Slave
+        md = read_model_description({str(fmu)!r})
+        vr = {{v.name: v.valueReference for v in md.modelVariables}}
+        s = FMU2Slave(guid=md.guid, unzipDirectory=extract({str(fmu)!r}), modelIdentifier=md.coSimulation.modelIdentifier,
+                      instanceName="fmpy")
+        s.instantiate(); s.setupExperiment(startTime=0.0)
+        s.setReal([vr["axial_velocity"], vr["rpm"]], [{a!r}, {rpm!r}])
+        s.enterInitializationMode(); s.exitInitializationMode()
+        out = [vr["hookload"], vr["surface_torque"], vr["bit_depth"]]
+        print(repr((0.0, *s.getReal(out))))
+        for i in range({steps}):
+            s.doStep(currentCommunicationPoint=i * {dt!r}, communicationStepSize={dt!r})
+            print(repr(((i + 1) * {dt!r}, *s.getReal(out))))
+        s.terminate(); s.freeInstance()
+    """)
+    assert r.returncode == 0, r.stderr[-2000:]
+    return [eval(line) for line in r.stdout.splitlines()]
+
+
+def test_plain_c_host_in_empty_environment_and_odd_folder_matches_fmpy(fmu_dir, tmp_path, c_host):
+    """No LD_PRELOAD, no PYTHONPATH, ``env -i``: the binary finds Python from resources/python.json; the
+    resource URI is percent-encoded UTF-8; errors reach the logger with loggingOn = false and a category."""
+    d = _unzip(fmu_dir / "TorqueDrag.fmu", tmp_path / ODD / "TorqueDrag")
+    vr = _vrs(d)
+    uri = "file://" + urllib.parse.quote(str(d / "resources"))
+    assert "%23" in uri and "%25" in uri and "%C3%A9" in uri
+    steps, dt, a, rpm = 30, 0.1, 1.0575, 60.0
+    args = [str(c_host), str(d / "binaries" / "linux64" / "TorqueDrag.so"), uri, _guid(d), str(steps), str(dt),
+            str(vr["axial_velocity"]), str(a), str(vr["rpm"]), str(rpm), str(vr["hookload"]),
+            str(vr["surface_torque"]), str(vr["bit_depth"]), str(vr["node_spacing"])]
+    r = subprocess.run(["env", "-i"] + args, capture_output=True, text=True, timeout=240, cwd=tmp_path)
+    assert r.returncode == 0, (r.returncode, r.stderr[-3000:])      # and no crash at exit
+    lines = r.stdout.splitlines()
+    assert "PROBE set-fixed-after-init 3" in lines, r.stdout       # fmi2Error
+    assert "PROBE get-bad-vr 3" in lines, r.stdout                  # fmi2Error, not fmi2Fatal
+    logs = [x for x in r.stderr.splitlines() if x.startswith("LOG ")]
+    assert len(logs) == 2 and all(" 3 logStatusError " in x for x in logs), r.stderr   # loggingOn = false
+    assert "node_spacing" in logs[0] and "999999" in logs[1]
+    assert "NULL-CATEGORY" not in r.stderr
+    rows = [tuple(map(float, x.split())) for x in lines if not x.startswith("PROBE")]
+    ref = _fmpy_rows(fmu_dir / "TorqueDrag.fmu", steps, dt, a, rpm)
+    assert len(rows) == len(ref) == steps + 1
+    for got, want in zip(rows, ref):
+        assert got == pytest.approx(want, rel=1e-12, abs=1e-9)
+    # the pull really moved the bit: dL = -a t (dL/dt = -axial_velocity)
+    assert rows[-1][3] - rows[0][3] == pytest.approx(-a * steps * dt, rel=1e-9)
+
+
+def test_missing_libpython_is_an_error_that_says_what_was_tried(fmu_dir, tmp_path, c_host):
+    d = _unzip(fmu_dir / "TorqueDrag.fmu", tmp_path / "td")
+    rec_path = d / "resources" / "python.json"
+    rec = json.loads(rec_path.read_text(encoding="utf-8"))
+    rec["libpython"], rec["soname"] = "/nonexistent/libpython3.99.so", "libpython3.99.so.1.0"
+    rec_path.write_text(json.dumps(rec), encoding="utf-8")
+    vr = _vrs(d)
+    args = [str(c_host), str(d / "binaries" / "linux64" / "TorqueDrag.so"), (d / "resources").as_uri(), _guid(d),
+            "1", "0.1", str(vr["axial_velocity"]), "0", str(vr["rpm"]), "0", "10", "11", "12"]
+    r = subprocess.run(["env", "-i", "TORQUEDRAG_FMU_LIBPYTHON=/also/missing/libpython.so"] + args,
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 4, r.stderr                              # fmi2Instantiate returned NULL
+    assert "LOG c_host 3 logStatusError" in r.stderr
+    for tried in ("/also/missing/libpython.so", "$TORQUEDRAG_FMU_LIBPYTHON", "/nonexistent/libpython3.99.so",
+                  "libpython3.99.so.1.0", "TORQUEDRAG_FMU_LIBPYTHON to the libpython3.X.so"):
+        assert tried in r.stderr, tried
+
+
+# ---------------------------------------------------------------------------------------------- status codes
+_PROBE = """
+import math, sys
+from fmpy import read_model_description, extract
+from fmpy.fmi2 import FMU2Slave
+from fmpy.fmi1 import FMICallException
+from fmpy import calloc, free
+import fmpy.fmi2 as f2
+
+FMU = {fmu!r}
+md = read_model_description(FMU)
+vr = {{v.name: v.valueReference for v in md.modelVariables}}
+unz = extract(FMU)
+LOG = []
+
+def logger(env, inst, status, category, message):
+    LOG.append((status, None if not category else category.decode(), message.decode()))
+
+def new(name="t", guid=None, logging=False):
+    s = FMU2Slave(guid=guid or md.guid, unzipDirectory=unz, modelIdentifier=md.coSimulation.modelIdentifier,
+                  instanceName=name)
+    s.instantiate(loggingOn=logging, callbacks=None)
+    return s
+
+def st(fn, *a, **k):
+    try:
+        r = fn(*a, **k)
+        return 0 if not isinstance(r, int) else r
+    except FMICallException as e:
+        return int(e.status)
+
+# a logger that records the category (fmpy's default drops it)
+_orig = FMU2Slave.instantiate
+def _inst(self, visible=False, callbacks=None, loggingOn=False):
+    cb = f2.fmi2CallbackFunctions()
+    cb.logger = f2.fmi2CallbackLoggerTYPE(logger)
+    cb.allocateMemory = f2.fmi2CallbackAllocateMemoryTYPE(calloc)
+    cb.freeMemory = f2.fmi2CallbackFreeMemoryTYPE(free)
+    self._cb = cb
+    return _orig(self, visible=visible, callbacks=cb, loggingOn=loggingOn)
+FMU2Slave.instantiate = _inst
+"""
+
+
+def _probe(fmu: Path, body: str) -> dict:
+    r = _run_py(_PROBE.format(fmu=str(fmu)) + textwrap.dedent(body) + "\nimport json; print('RESULT', json.dumps(R))")
+    assert r.returncode == 0, r.stderr[-3000:]
+    line = [x for x in r.stdout.splitlines() if x.startswith("RESULT ")][-1]
+    return json.loads(line[len("RESULT "):])
+
+
+def test_status_codes_of_illegal_calls(fmu_dir):
+    """FMI 2.0 section 2.2.7 / 4.2.4: illegal calls give fmi2Error (3), never OK or fmi2Fatal (4); the value
+    is not changed; each error is logged with a category although loggingOn = false."""
+    R = _probe(fmu_dir / "TorqueDrag.fmu", """
+        R = {}
+        s = new()
+        R["doStep before init"] = st(s.doStep, 0.0, 0.1)
+        R["set output before init"] = st(s.setReal, [vr["hookload"]], [1.0])
+        R["set fixed before init"] = st(s.setReal, [vr["node_spacing"]], [0.0])
+        s.setupExperiment(startTime=0.0)
+        R["setup twice ok?"] = st(s.setupExperiment, startTime=0.0)
+        s.setReal([vr["axial_velocity"], vr["rpm"]], [0.5, 30.0])
+        s.enterInitializationMode(); s.exitInitializationMode()
+        R["exit init twice"] = st(s.exitInitializationMode)
+        before = s.getReal([vr["initial_bit_depth"]])[0]
+        R["set fixed after init"] = st(s.setReal, [vr["initial_bit_depth"]], [100.0])
+        R["fixed unchanged"] = s.getReal([vr["initial_bit_depth"]])[0] == before
+        R["set tunable after init"] = st(s.setReal, [vr["friction_factor"]], [0.3])
+        R["set output after init"] = st(s.setReal, [vr["hookload"]], [1.0])
+        R["set Integer output"] = st(s.setInteger, [vr["lock_up"]], [1])
+        R["bad vr set"] = st(s.setReal, [999], [1.0])
+        R["bad vr get"] = st(s.getReal, [999])
+        R["Real vr through setInteger"] = st(s.setInteger, [vr["rpm"]], [1])
+        R["Integer vr through getReal"] = st(s.getReal, [vr["operation"]])
+        rpm = s.getReal([vr["rpm"]])[0]
+        R["NaN input"] = st(s.setReal, [vr["rpm"]], [math.nan])
+        R["inf input"] = st(s.setReal, [vr["axial_velocity"]], [math.inf])
+        R["NaN not stored"] = s.getReal([vr["rpm"]])[0] == rpm
+        R["mixed vector atomic"] = st(s.setReal, [vr["rpm"], vr["hookload"]], [99.0, 1.0])
+        R["mixed not applied"] = s.getReal([vr["rpm"]])[0] == rpm
+        R["step after refused calls"] = st(s.doStep, 0.0, 0.1)
+        R["step size 0"] = st(s.doStep, 0.1, 0.0)
+        s.terminate()
+        R["doStep after terminate"] = st(s.doStep, 0.1, 0.1)
+        R["set input after terminate"] = st(s.setReal, [vr["rpm"]], [1.0])
+        R["get after terminate"] = st(s.getReal, [vr["hookload"]])
+        R["reset"] = st(s.reset)
+        R["set fixed after reset"] = st(s.setReal, [vr["node_spacing"]], [0.0])
+        s.freeInstance()
+        R["log"] = LOG
+    """)
+    log = R.pop("log")
+    expect = {"doStep before init": 3, "set output before init": 3, "set fixed before init": 0,
+              "setup twice ok?": 0, "exit init twice": 3, "set fixed after init": 3, "fixed unchanged": True,
+              "set tunable after init": 0, "set output after init": 3, "set Integer output": 3,
+              "bad vr set": 3, "bad vr get": 3, "Real vr through setInteger": 3, "Integer vr through getReal": 3,
+              "NaN input": 3, "inf input": 3, "NaN not stored": True, "mixed vector atomic": 3,
+              "mixed not applied": True, "step after refused calls": 0, "step size 0": 3,
+              "doStep after terminate": 3, "set input after terminate": 3, "get after terminate": 0,
+              "reset": 0, "set fixed after reset": 0}
+    assert R == expect
+    errors = [m for m in log if m[0] == 3]
+    n_refused = sum(1 for v in expect.values() if v == 3)
+    assert len(errors) == n_refused, log                                # every refusal is logged, loggingOn = false
+    assert all(cat == "logStatusError" for _, cat, _ in errors)
+    assert not [m for m in log if m[0] < 3]                             # and nothing else (logging is off)
+    text = "\n".join(m[2] for m in errors)
+    for needle in ("'initial_bit_depth' (vr 2, parameter fixed Real)", "'hookload'", "value reference 999",
+                   "not Integer", "not a finite number", "not allowed in state"):
+        assert needle in text, needle
+
+
+def test_discard_only_when_the_step_cannot_be_completed(fmu_dir):
+    """The bit reaching the surface is fmi2Discard (2); an invalid tunable parameter is fmi2Error (3).
+    After a discard only get/terminate (or restoring an FMU state) are allowed."""
+    R = _probe(fmu_dir / "TorqueDrag.fmu", """
+        R = {}
+        s = new(logging=True)
+        s.setupExperiment(startTime=0.0)
+        s.setReal([vr["initial_bit_depth"], vr["axial_velocity"]], [0.5, 2.0])
+        s.enterInitializationMode(); s.exitInitializationMode()
+        state = s.getFMUstate()
+        R["bit reaches surface"] = st(s.doStep, 0.0, 0.5)
+        R["last successful time"] = s.getRealStatus(f2.fmi2LastSuccessfulTime)
+        R["terminated"] = s.getBooleanStatus(f2.fmi2Terminated)   # the slave asks the master to end
+        R["step after discard"] = st(s.doStep, 0.0, 0.1)
+        R["get after discard"] = st(s.getReal, [vr["bit_depth"]])
+        R["depth kept"] = s.getReal([vr["bit_depth"]])[0]
+        s.setFMUstate(state)                                # a master may go back and retry
+        s.setReal([vr["axial_velocity"]], [0.0])
+        R["step after restore"] = st(s.doStep, 0.0, 0.1)
+        s.setReal([vr["friction_factor"]], [5.0])          # outside [0, 2]: the adapter refuses the step
+        R["bad tunable"] = st(s.doStep, 0.1, 0.1)
+        s.setReal([vr["friction_factor"]], [0.2])
+        R["step after bad tunable"] = st(s.doStep, 0.1, 0.1)
+        R["terminate"] = st(s.terminate)
+        s.freeInstance()
+        R["log"] = LOG
+    """)
+    log = R.pop("log")
+    assert R == {"bit reaches surface": 2, "last successful time": 0.0, "terminated": True, "step after discard": 3,
+                 "get after discard": 0, "depth kept": 0.5, "step after restore": 0, "bad tunable": 3,
+                 "step after bad tunable": 0, "terminate": 0}
+    assert any(m[0] == 3 and "friction_factor" in m[2] for m in log)
+    assert all(m[1] for m in log)                                       # never a NULL category
+
+
+def test_guid_mismatch_and_wrong_fmu_type_return_null_with_a_reason(fmu_dir):
+    R = _probe(fmu_dir / "TorqueDrag.fmu", """
+        R = {}
+        try:
+            new(guid="{00000000-0000-0000-0000-000000000000}")
+            R["instantiated"] = True
+        except Exception as e:
+            R["instantiated"] = False
+        R["log"] = LOG
+    """)
+    assert R["instantiated"] is False
+    (status, cat, msg), = R["log"]
+    assert status == 3 and cat == "logStatusError" and "does not match" in msg and "00000000-0000" in msg
+
+
+def test_twenty_instances_do_not_grow_sys_path_and_log_state_round_trip(fmu_dir):
+    R = _probe(fmu_dir / "TorqueDrag.fmu", """
+        R = {}
+        lens, mods = [], []
+        for i in range(20):
+            s = new(f"i{i}")
+            s.setupExperiment(startTime=0.0)
+            s.enterInitializationMode(); s.exitInitializationMode()
+            s.doStep(0.0, 0.1)
+            s.terminate(); s.freeInstance()
+            lens.append(len(sys.path))
+            mods.append(len([m for m in sys.modules if m.startswith("_torquedrag_fmu_")]))
+        R["path"] = sorted(set(lens))
+        R["mods"] = sorted(set(mods))
+        R["builds"] = sorted({m.split(".")[0] for m in sys.modules if m.startswith("_torquedrag_fmu_")})
+        R["host torquedrag imported"] = "torquedrag" in sys.modules
+        # serialize / deserialize through the native binary
+        s = new("ser")
+        s.setupExperiment(startTime=0.0)
+        s.setReal([vr["axial_velocity"]], [1.0])
+        s.enterInitializationMode(); s.exitInitializationMode()
+        s.doStep(0.0, 0.1)
+        blob = s.serializeFMUstate(s.getFMUstate())
+        s.doStep(0.1, 0.1); a = s.getReal([vr["hookload"], vr["bit_depth"]])
+        s.setFMUstate(s.deSerializeFMUstate(blob))
+        s.doStep(0.1, 0.1); b = s.getReal([vr["hookload"], vr["bit_depth"]])
+        R["replay"] = a == b
+        s.terminate(); s.freeInstance()
+    """)
+    assert len(R["path"]) == 1 and len(R["mods"]) == 1, R
+    assert len(R["builds"]) == 1 and R["host torquedrag imported"] is False
+    assert R["replay"] is True
+
+
+# ---------------------------------------------------------------------------------------------- isolation
+def _patched_copy(src: Path, dest: Path) -> Path:
+    """TorqueDrag.fmu whose packed adapter adds 1000 N to the hook load (same GUID: a hand-edited copy)."""
+    with zipfile.ZipFile(src) as z:
+        entries = {n: z.read(n) for n in z.namelist()}
+    script = entries["resources/torque_drag.py"].decode()
+    assert "self.hookload = o.hookload_N\n" in script
+    entries["resources/torque_drag.py"] = script.replace("self.hookload = o.hookload_N\n",
+                                                         "self.hookload = o.hookload_N + 1000.0\n").encode()
+    with zipfile.ZipFile(dest, "w") as z:
+        for n, b in entries.items():
+            z.writestr(n, b)
+    return dest
+
+
+def test_two_builds_in_one_process_each_run_their_own_code(fmu_dir, tmp_path):
+    b = _patched_copy(fmu_dir / "TorqueDrag.fmu", tmp_path / "B.fmu")
+    code = _PROBE.format(fmu=str(fmu_dir / "TorqueDrag.fmu")) + textwrap.dedent(f"""
+        def run(path, name):
+            m = read_model_description(path)
+            s = FMU2Slave(guid=m.guid, unzipDirectory=extract(path), modelIdentifier=m.coSimulation.modelIdentifier,
+                          instanceName=name)
+            s.instantiate()
+            s.setupExperiment(startTime=0.0)
+            s.enterInitializationMode(); s.exitInitializationMode()
+            s.doStep(0.0, 0.1)
+            return s
+        order = sys.argv[1:] or ["A", "B"]
+        paths = {{"A": {str(fmu_dir / "TorqueDrag.fmu")!r}, "B": {str(b)!r}}}
+        inst = {{k: run(paths[k], k) for k in order}}
+        h = {{k: s.getReal([vr["hookload"]])[0] for k, s in inst.items()}}
+        pkgs = sorted({{m.split(".")[0] for m in sys.modules if m.startswith("_torquedrag_fmu_")}})
+        print("RESULT", h["B"] - h["A"], len(pkgs))
+    """)
+    for order in (["A", "B"], ["B", "A"]):
+        r = subprocess.run([sys.executable, "-c", code] + order, capture_output=True, text=True, timeout=240)
+        assert r.returncode == 0, r.stderr[-3000:]
+        diff, n = [ln for ln in r.stdout.splitlines() if ln.startswith("RESULT ")][-1].split()[1:]
+        assert float(diff) == pytest.approx(1000.0, abs=1e-6), (order, r.stdout)
+        assert int(n) == 2
+
+
+def test_libcosim_and_fmpy_agree_through_the_native_binary(fmu_dir):
+    pytest.importorskip("libcosimpy")
+    r = _run_py(f"""
+        from libcosimpy.CosimExecution import CosimExecution
+        from libcosimpy.CosimObserver import CosimObserver
+        from libcosimpy.CosimSlave import CosimLocalSlave
+        ex = CosimExecution.from_step_size(100_000_000)
+        td = ex.add_local_slave(CosimLocalSlave(fmu_path={str(fmu_dir / "TorqueDrag.fmu")!r}, instance_name="td"))
+        vr = {{v.name.decode(): v.reference for v in ex.slave_variables(td)}}
+        ex.real_initial_value(td, vr["axial_velocity"], 1.0575)
+        ex.real_initial_value(td, vr["rpm"], 60.0)
+        obs = CosimObserver.create_last_value()
+        ex.add_observer(obs)
+        assert ex.simulate_until(1_000_000_000)
+        print("RESULT", *obs.last_real_values(td, [vr["hookload"], vr["surface_torque"], vr["bit_depth"]]))
+    """)
+    assert r.returncode == 0, r.stderr[-3000:]
+    cosim = [float(x) for x in [ln for ln in r.stdout.splitlines() if ln.startswith("RESULT ")][-1].split()[1:]]
+    ref = _fmpy_rows(fmu_dir / "TorqueDrag.fmu", 10, 0.1, 1.0575, 60.0)[-1][1:]
+    assert cosim == pytest.approx(list(ref), rel=1e-12)
+    assert math.isfinite(cosim[0]) and cosim[0] > 1e6

@@ -203,4 +203,4 @@ def test_invalid_parameter_is_logged_and_steps_are_refused(fmus, name, parameter
     lines = proc.stdout.splitlines()
     assert any(l.startswith("[ERROR]") and "initialisation failed" in l and parameter in l for l in lines)
     assert [l for l in lines if l.startswith(("STEP", "SURVIVED"))] == [
-        "STEP STATUS 3", "SET STATUS 3", "STEP STATUS 3", "STEP STATUS 3", "SURVIVED"]   # fmi2Error: refused
+        "STEP STATUS 3", "STEP STATUS 3", "STEP STATUS 3", "SURVIVED"]   # fmi2Error: every step refused

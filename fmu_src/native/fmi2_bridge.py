@@ -65,6 +65,9 @@ def resource_path(uri: str) -> str:
 
     Accepts ``file:/p``, ``file:///p``, ``file://localhost/p`` and, leniently, a plain path.
     """
+    if not uri:
+        raise FmiCallError("fmi2Instantiate: no resource location given; pass the file: URI of the unzipped "
+                           "FMU's resources folder")
     if not uri.lower().startswith("file:"):
         return uri
     parts = urllib.parse.urlsplit(uri)
@@ -409,15 +412,16 @@ class Instance:
 
     def _settable(self, fn: str, v: Variable) -> None:
         why = None
-        if v.causality == "output":
+        if self.state in (STEP_FAILED, TERMINATED, ERROR_STATE):
+            why = f"no variable can be set in state {self.state}"
+        elif v.causality == "output":
             why = "it is an output, computed by the FMU"
         elif v.causality == "independent":
             why = "it is the independent variable (time)"
         elif v.variability == "constant":
             why = "it is a constant"
         elif v.causality == "input":
-            if self.state not in (INSTANTIATED, INIT, STEP_COMPLETE):
-                why = f"inputs can be set only before fmi2Terminate (state: {self.state})"
+            pass
         elif v.initial == "calculated":
             why = "it is calculated by the FMU (initial = calculated)"
         elif self.state == INSTANTIATED:
@@ -430,8 +434,6 @@ class Instance:
             if not (v.causality == "parameter" and v.variability == "tunable"):
                 why = (f"a {v.variability} {v.causality} can only be set before fmi2ExitInitializationMode; "
                        "after initialization only inputs and tunable parameters can be set")
-        else:
-            why = f"no variable can be set in state {self.state}"
         if why:
             raise FmiCallError(f"{fn}: cannot set {v.describe()}: {why} (FMI 2.0, section 2.2.7); "
                                "the value was not changed")

@@ -10,9 +10,12 @@
  * "LOG <instance> <status> <category> <message>"; a NULL category is printed as "NULL-CATEGORY".
  * With VR_FIXED (a fixed parameter), it also tries to set that parameter after initialization and
  * to read a value reference that does not exist, and prints "PROBE <what> <status>".
+ * With FMU_C_HOST_THREAD set, fmi2Instantiate (which starts Python) runs in a thread that has ended
+ * before any other call is made from the main thread.
  * Returns normally (no _exit): the FMU must not crash the host at exit.
  */
 #include <dlfcn.h>
+#include <pthread.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -39,6 +42,21 @@ static void logger(fmi2ComponentEnvironment env, fmi2String inst, fmi2Status st,
         return 3;                                                    \
     }
 
+struct inst_args {
+    fmi2InstantiateTYPE *fn;
+    char **argv;
+    fmi2CallbackFunctions *cb;
+    fmi2Component c;
+};
+
+static void *instantiate_in_thread(void *p)
+{
+    struct inst_args *a = p;
+    a->c = a->fn("c_host", fmi2CoSimulation, a->argv[3], a->argv[2], a->cb, fmi2False,
+                 getenv("FMU_C_HOST_LOGGING") ? fmi2True : fmi2False);
+    return NULL;
+}
+
 int main(int argc, char **argv)
 {
     if (argc != 13 && argc != 14) {
@@ -62,8 +80,14 @@ int main(int argc, char **argv)
     LOAD(fmi2Terminate)
     LOAD(fmi2FreeInstance)
     fmi2CallbackFunctions cb = {logger, calloc, free, NULL, NULL};
-    fmi2Component c = fmi2Instantiate("c_host", fmi2CoSimulation, argv[3], argv[2], &cb, fmi2False,
-                                     getenv("FMU_C_HOST_LOGGING") ? fmi2True : fmi2False);
+    struct inst_args ia = {fmi2Instantiate, argv, &cb, NULL};
+    if (getenv("FMU_C_HOST_THREAD")) {
+        pthread_t th;
+        if (pthread_create(&th, NULL, instantiate_in_thread, &ia) != 0 || pthread_join(th, NULL) != 0) return 7;
+    } else {
+        instantiate_in_thread(&ia);
+    }
+    fmi2Component c = ia.c;
     if (!c) {
         fprintf(stderr, "fmi2Instantiate failed\n");
         return 4;

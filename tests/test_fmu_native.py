@@ -60,7 +60,7 @@ def c_host(tmp_path_factory):
         pytest.skip("no C compiler")
     exe = tmp_path_factory.mktemp("chost") / "fmu_c_host"
     subprocess.run(["cc", "-Wall", "-Werror", "-I", _headers(), "-o", str(exe), str(ROOT / "tests" / "fmu_c_host.c"),
-                    "-ldl"], check=True)
+                    "-ldl", "-lpthread"], check=True)
     return exe
 
 
@@ -146,6 +146,20 @@ def test_plain_c_host_in_empty_environment_and_odd_folder_matches_fmpy(fmu_dir, 
         assert got == pytest.approx(want, rel=1e-12, abs=1e-9)
     # the pull really moved the bit: dL = -a t (dL/dt = -axial_velocity)
     assert rows[-1][3] - rows[0][3] == pytest.approx(-a * steps * dt, rel=1e-9)
+
+
+def test_c_host_calling_from_another_thread_than_the_one_that_started_python(fmu_dir, tmp_path, c_host):
+    """fmi2Instantiate (which starts Python) in a thread that ends; every later call from the main thread."""
+    d = _unzip(fmu_dir / "TorqueDrag.fmu", tmp_path / "td")
+    vr = _vrs(d)
+    args = [str(c_host), str(d / "binaries" / "linux64" / "TorqueDrag.so"), (d / "resources").as_uri(), _guid(d),
+            "5", "0.1", str(vr["axial_velocity"]), "1.0575", str(vr["rpm"]), "60", str(vr["hookload"]),
+            str(vr["surface_torque"]), str(vr["bit_depth"])]
+    r = subprocess.run(["env", "-i", "FMU_C_HOST_THREAD=1"] + args, capture_output=True, text=True, timeout=240)
+    assert r.returncode == 0, r.stderr[-3000:]
+    rows = [tuple(map(float, x.split())) for x in r.stdout.splitlines()]
+    ref = _fmpy_rows(fmu_dir / "TorqueDrag.fmu", 5, 0.1, 1.0575, 60.0)
+    assert rows == pytest.approx(ref, rel=1e-12)
 
 
 def test_missing_libpython_is_an_error_that_says_what_was_tried(fmu_dir, tmp_path, c_host):

@@ -440,3 +440,25 @@ def test_libcosim_and_fmpy_agree_through_the_native_binary(fmu_dir):
     ref = _fmpy_rows(fmu_dir / "TorqueDrag.fmu", 10, 0.1, 1.0575, 60.0)[-1][1:]
     assert cosim == pytest.approx(list(ref), rel=1e-12)
     assert math.isfinite(cosim[0]) and cosim[0] > 1e6
+
+
+def test_packed_package_uses_only_relative_imports():
+    """Each FMU build loads its packed torquedrag under its own name (_torquedrag_fmu_<key>.torquedrag):
+    an absolute 'import torquedrag...' inside the package would load the host's copy instead."""
+    import ast
+
+    bad = []
+    for path in sorted((ROOT / "src" / "torquedrag").rglob("*.py")):
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        for node in ast.walk(tree):
+            names = []
+            if isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.level == 0:
+                names = [node.module or ""]
+            elif isinstance(node, ast.Call) and getattr(node.func, "attr", getattr(node.func, "id", "")) in (
+                    "import_module", "__import__") and node.args and isinstance(node.args[0], ast.Constant):
+                names = [str(node.args[0].value)]
+            bad += [f"{path.relative_to(ROOT)}:{node.lineno}: {n}" for n in names
+                    if n == "torquedrag" or n.startswith("torquedrag.")]
+    assert not bad, bad

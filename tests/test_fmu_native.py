@@ -159,7 +159,9 @@ def test_c_host_calling_from_another_thread_than_the_one_that_started_python(fmu
     assert r.returncode == 0, r.stderr[-3000:]
     rows = [tuple(map(float, x.split())) for x in r.stdout.splitlines()]
     ref = _fmpy_rows(fmu_dir / "TorqueDrag.fmu", 5, 0.1, 1.0575, 60.0)
-    assert rows == pytest.approx(ref, rel=1e-12)
+    assert len(rows) == len(ref) == 6
+    for got, want in zip(rows, ref):
+        assert got == pytest.approx(want, rel=1e-12, abs=1e-9)
 
 
 def test_missing_libpython_is_an_error_that_says_what_was_tried(fmu_dir, tmp_path, c_host):

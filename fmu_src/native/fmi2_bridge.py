@@ -220,6 +220,14 @@ def build_for(guid: str, resources: str) -> Build:
 
 
 # ---------------------------------------------------------------------------------------------- instances
+def _hint(e: BaseException) -> str:
+    """For a module that cannot be imported: which Python looked where, and the variable to set."""
+    if not isinstance(e, ImportError):
+        return ""
+    return (f" [Python {sys.version.split()[0]} at {sys.prefix}, sys.path = {sys.path}; set {ENV_PYTHONPATH} to "
+            "the site-packages folder of a Python with numpy and scipy: docs/fmu.md, 'Using the FMU in your tool']")
+
+
 def _escape(msg: str) -> bytes:
     """Messages are printf formats to the host (FMI 2.0, 2.1.5): a literal '%' is written '%%'."""
     return msg.replace("%", "%%").encode("utf-8", "replace")
@@ -253,16 +261,14 @@ class Instance:
         root, self.variables = read_model_description(md_path)
         self.log_category_names = {c.get("name") for c in root.iterfind("LogCategories/Category")}
         added = setup_site(self.resources, initialised_here)
-        np_spec = importlib.util.find_spec("numpy")
+        try:
+            np_spec = importlib.util.find_spec("numpy")
+        except (ImportError, ValueError):
+            np_spec = None
         self.log(OK, f"{name}: Python {sys.version.split()[0]} at {sys.prefix} "
                      f"({'started by the FMU' if initialised_here else 'of the host'}); numpy from "
                      f"{os.path.dirname(os.path.dirname(np_spec.origin)) if np_spec else 'NOWHERE (not installed)'}"
                      f"{'; added to sys.path: ' + ', '.join(added) if added else ''}")
-        missing = [m for m in ("numpy", "scipy") if importlib.util.find_spec(m) is None]
-        if missing:
-            raise FmiCallError(f"fmi2Instantiate: {' and '.join(missing)} not found by Python {sys.version.split()[0]} "
-                               f"({sys.prefix}) on sys.path = {sys.path}; set {ENV_PYTHONPATH} to the site-packages "
-                               "folder of a Python with numpy and scipy (docs/fmu.md, 'Using the FMU in your tool')")
         xml_guid = root.get("guid")
         if guid != xml_guid:
             raise FmiCallError(f"fmi2Instantiate: GUID {guid!r} does not match {xml_guid!r} in {md_path}: "
@@ -314,7 +320,8 @@ class Instance:
             return ERROR
         except Exception as e:
             self._drain()
-            self.log(ERROR, f"{self.name}: {fn_name} failed: {type(e).__name__}: {e}\n{traceback.format_exc()}")
+            self.log(ERROR, f"{self.name}: {fn_name} failed: {type(e).__name__}: {e}{_hint(e)}\n"
+                            f"{traceback.format_exc()}")
             return ERROR
 
     def _new_slave(self) -> None:
@@ -342,7 +349,7 @@ class Instance:
                 self.slave.exit_initialization_mode()
             except Exception as e:
                 self.state = ERROR_STATE
-                raise FmiCallError(f"fmi2ExitInitializationMode failed ({type(e).__name__}: {e}); "
+                raise FmiCallError(f"fmi2ExitInitializationMode failed ({type(e).__name__}: {e}{_hint(e)}); "
                                    "only fmi2Reset or fmi2FreeInstance are allowed now") from None
             self.state = STEP_COMPLETE
         return self.call("fmi2ExitInitializationMode", (INIT,), run)
@@ -613,6 +620,6 @@ def instantiate(uri, guid, name, fmu_type, visible, logging_on, log_fn, comp, in
     except FmiCallError as e:
         msg = f"{name}: {e}"
     except Exception as e:
-        msg = f"{name}: fmi2Instantiate failed: {type(e).__name__}: {e}\n{traceback.format_exc()}"
+        msg = f"{name}: fmi2Instantiate failed: {type(e).__name__}: {e}{_hint(e)}\n{traceback.format_exc()}"
     _LOG_FN(log_fn)(comp, ERROR, b"logStatusError", _escape(msg))
     return None

@@ -59,6 +59,17 @@ SERIES = (
     ("max_contact_force_N_per_m", TORQUE_DRAG, "max_contact_force", False),
     ("string_lock_up", TORQUE_DRAG, "lock_up", False),
     ("operation_code", TORQUE_DRAG, "operation", False),
+    # the string in time (elastic TorqueDrag): bit motion, stretch, wind-up, stick-slip, bit on bottom
+    ("bit_rpm", TORQUE_DRAG, "bit_rpm", False),
+    ("bit_velocity_m_per_s", TORQUE_DRAG, "bit_velocity", False),
+    ("string_stretch_m", TORQUE_DRAG, "string_stretch", False),
+    ("string_twist_rad", TORQUE_DRAG, "string_twist", False),
+    ("stick_slip_severity", TORQUE_DRAG, "stick_slip_severity", False),
+    ("on_bottom", TORQUE_DRAG, "on_bottom", False),
+    ("weight_on_bit_N", TORQUE_DRAG, "wob", False),
+    ("torque_on_bit_Nm", TORQUE_DRAG, "tob", False),
+    ("hole_depth_m", TORQUE_DRAG, "hole_depth", False),
+    ("rop_m_per_s", TORQUE_DRAG, "rop", False),
     ("block_velocity_m_per_s", DRAWWORKS, "block_velocity", True),
     ("block_position_m", DRAWWORKS, "block_position", False),
     ("drawworks_force_N", DRAWWORKS, "motor_force", False),
@@ -72,6 +83,9 @@ SERIES = (
 )
 #: TorqueDrag parameter that receives the absolute path of the scenario file
 SCENARIO_PARAMETER = "scenario_file"
+#: TorqueDrag parameters the master sets unless [cosim.torque_drag] does: co-simulation runs the string in
+#: time (the FMU's own default, for standalone use with WOB/TOB inputs, is the quasi-static stepper)
+COSIM_DEFAULTS = {"string_dynamics": "elastic"}
 
 
 class CosimFailure(TorqueDragError):
@@ -462,7 +476,7 @@ class _ProfileModel:
         self.block_weight_N = float(bw) if bw is not None and float(bw) >= 0 else sc.block_weight_N
         self.scenario = sc
         # mirror of the FMU's static-friction memory (same library code, same inputs each step)
-        from .stepper import StepperParams, StringStepper
+        from ..dynamics.stepper import StepperParams, StringStepper
 
         fm = td_params.get("friction_memory_speed")
         self.memory = StringStepper(self.prep, StepperParams(
@@ -524,6 +538,11 @@ def _summary(scenario: Scenario, spec: CosimSpec, t: np.ndarray, ser: Mapping[st
         "bit_depth_end_m": at("bit_depth_m", -1),
         "max_block_speed_m_per_s": mx("block_velocity_m_per_s", lambda a: np.max(np.abs(a))),
         "max_rpm": mx("rpm"),
+        "max_bit_rpm": mx("bit_rpm"),
+        "max_stick_slip_severity": mx("stick_slip_severity"),
+        "max_weight_on_bit_N": mx("weight_on_bit_N"),
+        "on_bottom_end": bool(at("on_bottom", -1) > 0.5) if ser.get("on_bottom") is not None and len(t) else None,
+        "hole_depth_end_m": at("hole_depth_m", -1),
         "wall_time_s": wall_s,
         "steps_per_s": steps / wall_s if wall_s > 0 else float("nan"),
         "fmus": {k: str(v) for k, v in paths.items()},
@@ -579,6 +598,9 @@ def run_cosim(scenario: Scenario, spec: CosimSpec | None = None, *, fmu_dir=None
         scen_file = str(Path(scenario.path).resolve())
         if td.has(SCENARIO_PARAMETER, "parameter") and SCENARIO_PARAMETER not in spec.torque_drag:
             overrides[TORQUE_DRAG].append(_coerce_parameter(td, SCENARIO_PARAMETER, where, scen_file))
+        for key, value in COSIM_DEFAULTS.items():
+            if td.has(key, "parameter") and key not in spec.torque_drag:
+                overrides[TORQUE_DRAG].append(_coerce_parameter(td, key, where, value))
         for table, role in PARAMETER_TABLES.items():
             for key, value in getattr(spec, table).items():
                 overrides[role].append(_coerce_parameter(fmus[role], key, where, value))
@@ -627,7 +649,10 @@ def run_cosim(scenario: Scenario, spec: CosimSpec | None = None, *, fmu_dir=None
             f.call("exitInitializationMode", t0, f.slave.exitInitializationMode)
             f.initialized = True
         params = {role: MappingProxyType(f.parameters()) for role, f in fmus.items()}
-        profiles = _ProfileModel(scenario, params[TORQUE_DRAG]) if getattr(obs, "wants_profiles", False) else None
+        # the FMU reads back a friction_factor also when nobody set it (the scenario's, or the mean of a
+        # profile with intervals): the profiles replace the scenario's friction only when it was overridden
+        td_params = {**params[TORQUE_DRAG], "friction_factor": spec.torque_drag.get("friction_factor", -1.0)}
+        profiles = _ProfileModel(scenario, td_params) if getattr(obs, "wants_profiles", False) else None
         envelope = profiles.envelope(out_td["bit_depth"], spec) if profiles is not None else None
         names = tuple(["schedule_step"] + [c[0] for c in COMMANDS] + [s[0] for s in series])
         obs.start(CosimInfo(scenario=scenario, spec=spec, start_time_s=t0, end_time_s=t_end,

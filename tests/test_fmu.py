@@ -391,16 +391,20 @@ def test_parameters_and_another_scenario_file(built, tmp_path):
 def test_bad_inputs_error_or_discard_log_and_keep_outputs(built):
     """Invalid inputs/parameters: fmi2Error (3); a step the bit cannot complete: fmi2Discard (2)."""
     cases = probe("bad", built["fmu"], {"a": A_NU2})
-    expect = {"nan_velocity": ("axial_velocity", 3, "set"), "huge_rpm": ("rpm", 3, "step"),
-              "bad_friction": ("friction_factor", 3, "step"), "pulled_out": ("bit_depth", 2, "step")}
-    for name, (var, status, where) in expect.items():
+    # values outside the modelDescription's min/max (rpm +-1000, friction [0, 2]) are refused by the bridge at
+    # fmi2SetReal, like a NaN; only a step the bit cannot complete reaches the adapter
+    expect = {"nan_velocity": ("axial_velocity", 3, "set", "not a finite number"),
+              "huge_rpm": ("rpm", 3, "set", "outside [min, max]"),
+              "bad_friction": ("friction_factor", 3, "set", "outside [min, max]"),
+              "pulled_out": ("bit_depth", 2, "step", None)}
+    for name, (var, status, where, why) in expect.items():
         c = cases[name]
         assert (c["status"], c["refused_at"]) == (status, where), name
         errors = [m for s, m in c["logs"] if s == 3]                     # fmi2Error messages
         if where == "step":
             assert len(errors) == 1 and f"FMU variable '{var}'" in errors[0] and "refused" in errors[0], errors
         else:                                                            # the bridge refused the value itself
-            assert len(errors) == 1 and f"'{var}'" in errors[0] and "not a finite number" in errors[0], errors
+            assert len(errors) == 1 and f"'{var}'" in errors[0] and why in errors[0], errors
         assert c["after"] == c["before"]                                 # outputs keep their last values
         assert all(math.isfinite(v) for v in c["after"].values())
     assert "nan" in [m for s, m in cases["nan_velocity"]["logs"] if s == 3][0]

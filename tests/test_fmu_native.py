@@ -241,7 +241,7 @@ def test_status_codes_of_illegal_calls(fmu_dir):
         s = new()
         R["doStep before init"] = st(s.doStep, 0.0, 0.1)
         R["set output before init"] = st(s.setReal, [vr["hookload"]], [1.0])
-        R["set fixed before init"] = st(s.setReal, [vr["node_spacing"]], [0.0])
+        R["set fixed before init"] = st(s.setReal, [vr["node_spacing"]], [10.0])
         s.setupExperiment(startTime=0.0)
         R["setup twice ok?"] = st(s.setupExperiment, startTime=0.0)
         s.setReal([vr["axial_velocity"], vr["rpm"]], [0.5, 30.0])
@@ -296,7 +296,7 @@ def test_status_codes_of_illegal_calls(fmu_dir):
 
 
 def test_discard_only_when_the_step_cannot_be_completed(fmu_dir):
-    """The bit reaching the surface is fmi2Discard (2); an invalid tunable parameter is fmi2Error (3).
+    """The bit reaching the surface is fmi2Discard (2); a tunable parameter outside its min/max is fmi2Error (3).
     After a discard only get/terminate (or restoring an FMU state) are allowed."""
     R = _probe(fmu_dir / "TorqueDrag.fmu", """
         R = {}
@@ -314,8 +314,9 @@ def test_discard_only_when_the_step_cannot_be_completed(fmu_dir):
         s.setFMUstate(state)                                # a master may go back and retry
         s.setReal([vr["axial_velocity"]], [0.0])
         R["step after restore"] = st(s.doStep, 0.0, 0.1)
-        s.setReal([vr["friction_factor"]], [5.0])          # outside [0, 2]: the adapter refuses the step
-        R["bad tunable"] = st(s.doStep, 0.1, 0.1)
+        # outside the modelDescription's [0, 2]: the bridge refuses the set and keeps the value
+        R["bad tunable"] = st(s.setReal, [vr["friction_factor"]], [5.0])
+        R["tunable unchanged"] = s.getReal([vr["friction_factor"]])[0] != 5.0
         s.setReal([vr["friction_factor"]], [0.2])
         R["step after bad tunable"] = st(s.doStep, 0.1, 0.1)
         R["terminate"] = st(s.terminate)
@@ -325,7 +326,7 @@ def test_discard_only_when_the_step_cannot_be_completed(fmu_dir):
     log = R.pop("log")
     assert R == {"bit reaches surface": 2, "last successful time": 0.0, "terminated": True, "step after discard": 3,
                  "get after discard": 0, "depth kept": 0.5, "step after restore": 0, "bad tunable": 3,
-                 "step after bad tunable": 0, "terminate": 0}
+                 "tunable unchanged": True, "step after bad tunable": 0, "terminate": 0}
     assert any(m[0] == 3 and "friction_factor" in m[2] for m in log)
     assert all(m[1] for m in log)                                       # never a NULL category
 

@@ -52,7 +52,7 @@ f = FMU2Slave(guid=md.guid, unzipDirectory=d, modelIdentifier=md.coSimulation.mo
 f.instantiate(loggingOn=True)          # default callbacks print "[STATUS] message" to stdout
 f.setupExperiment(startTime=0.0)
 if bad_parameter != "-":
-    f.setReal([vr[bad_parameter]], [-1.0])
+    f.setReal([vr[bad_parameter]], [0.0])
 f.enterInitializationMode()
 f.exitInitializationMode()
 print("INIT OK", flush=True)
@@ -198,6 +198,8 @@ def test_nan_input_is_refused_and_the_process_survives(fmus, name, input_name, v
 
 @pytest.mark.parametrize("name,parameter", [("Drawworks", "equivalent_mass_kg"), ("TopDrive", "inertia_kgm2")])
 def test_invalid_parameter_is_logged_and_steps_are_refused(fmus, name, parameter):
+    # the probe sets the parameter to 0: inside the modelDescription's min (0, so the bridge accepts the set) but
+    # not a usable mass or inertia, so the rig model refuses it at initialisation
     proc = run_python(PROBE, str(fmus[name]), EXPECTED[name]["input"][0], "1.0", parameter)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     lines = proc.stdout.splitlines()

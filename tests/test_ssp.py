@@ -142,8 +142,30 @@ import os; os._exit(0)
 """
 
 
-def test_fmpy_ssp_runs_it_too(rig, master):
-    # fmpy.ssp (0.3.32) couples the FMUs in its own order, so the result is close, not identical
+QS_MASTER = r"""
+import dataclasses, json, sys
+import torquedrag as td
+from torquedrag.cosim.master import run_cosim
+from torquedrag.cosim.schedule import load_cosim
+sc = td.load_scenario(sys.argv[1])
+spec = load_cosim(sc)
+spec = dataclasses.replace(spec, torque_drag={**spec.torque_drag, "string_dynamics": "quasi_static"})
+res = run_cosim(sc, spec, fmu_dir=sys.argv[2])
+print(json.dumps({"max_hookload_N": float(max(res["hookload_N"]))}), flush=True)
+import os; os._exit(0)
+"""
+
+
+def test_fmpy_ssp_runs_it_too(rig):
+    # fmpy.ssp (0.3.32) applies no component ParameterBindings (only a parameter_set argument, and no String
+    # values at all), so it runs every FMU at its modelDescription start values: TorqueDrag's own default, the
+    # quasi-static string.  The reference is therefore the torquedrag master with string_dynamics =
+    # "quasi_static"; libcosim, which applies the bindings, is checked against the default (elastic) master
+    # above.  fmpy.ssp couples the FMUs in its own order, so the result is close, not identical.
+    r = subprocess.run([sys.executable, "-c", QS_MASTER, str(TRIP_OUT), str(rig["dir"])], capture_output=True,
+                       text=True, timeout=900, env=_env(), cwd=ROOT)
+    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-3000:]
+    master = json.loads(r.stdout.strip().splitlines()[-1])
     r = subprocess.run([sys.executable, "-c", FMPY_SSP, str(rig["ssp"])], capture_output=True, text=True,
                        timeout=900, env=_env())
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-3000:]

@@ -28,7 +28,7 @@ from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFr
 
 from ..errors import InputError, TorqueDragError
 from ..scenario import Scenario
-from .schedule import PARAMETER_TABLES, CosimSpec, LockUpMonitor, load_cosim
+from .schedule import COSIM_DEFAULTS, PARAMETER_TABLES, CosimSpec, LockUpMonitor, load_cosim
 
 TORQUE_DRAG, DRAWWORKS, TOP_DRIVE = "TorqueDrag", "Drawworks", "TopDrive"
 #: FMU roles and their file names in the FMU directory (``python build_fmu.py`` writes them)
@@ -83,9 +83,6 @@ SERIES = (
 )
 #: TorqueDrag parameter that receives the absolute path of the scenario file
 SCENARIO_PARAMETER = "scenario_file"
-#: TorqueDrag parameters the master sets unless [cosim.torque_drag] does: co-simulation runs the string in
-#: time (the FMU's own default, for standalone use with WOB/TOB inputs, is the quasi-static stepper)
-COSIM_DEFAULTS = {"string_dynamics": "elastic"}
 
 
 class CosimFailure(TorqueDragError):

@@ -39,6 +39,12 @@ PARAMETER_TABLES = {"drawworks": "Drawworks", "top_drive": "TopDrive", "torque_d
 ParamValue = float | int | bool | str
 
 
+#: TorqueDrag parameters a co-simulation (the master, and the SSP that build_fmu.py writes) sets unless
+#: [cosim.torque_drag] does: co-simulation runs the string in time (the FMU's own default, for standalone
+#: use with WOB/TOB inputs, is the quasi-static stepper)
+COSIM_DEFAULTS = MappingProxyType({"string_dynamics": "elastic"})
+
+
 @dataclass(frozen=True)
 class ScheduleStep:
     """One command step: hold the block velocity [m/s, + up] and top-drive rpm [1/min] for ``duration_s``."""

@@ -79,6 +79,11 @@ def system_structure(fmus: Mapping[str, Path], spec, name: str = "TorqueDragRig"
     bindings: dict[str, list[tuple[str, object]]] = {el: [] for el in fmus}
     for el, var, value in CONSTANT_INPUTS:
         bindings[el].append((var, value))
+    from ..cosim.schedule import COSIM_DEFAULTS   # what `torquedrag cosim` sets (the string in time)
+
+    for var, value in COSIM_DEFAULTS.items():
+        if var in desc[TORQUE_DRAG] and var not in spec.torque_drag:
+            bindings[TORQUE_DRAG].append((var, value))
     for table, el in PARAMETER_TABLES.items():
         for var, value in getattr(spec, table).items():
             if var not in desc[el] or desc[el][var][0] not in ("parameter", "input"):

@@ -176,15 +176,14 @@ class Baseline:
         v = np.where(v > 0, v, 1.0)
         cax = mu_n * a / v
         crot = mu_n * r * (omega * r / v)
-        # helical buckling: critical load and Mitchell's contact coefficient
-        clear = np.maximum(0.5 * sc.hole.diameter_m - r, 1e-6)
-        sin_inc = np.abs(np.sin(np.arctan2(np.hypot(t[:, 0], t[:, 1]), t[:, 2])))
+        # buckled pipe: Mitchell's contact r T^2/(4 EI) (pipe-body clearance) above the lateral
+        # load q = |w e_perp + T kappa| of the unbuckled pipe, floored at Lubinski's vertical load
+        od = avg([s.od_m for s in secs])
+        clear = np.maximum(0.5 * (sc.hole.diameter_m - od), 1e-6)
         wpos = np.maximum(gam, 0.0)
-        fhel = np.maximum(5.55 * np.cbrt(ei_pipe * wpos ** 2),
-                          np.sqrt(2.0) * 2.0 * np.sqrt(ei_pipe * wpos * sin_inc / clear))
         hc = clear / (4.0 * ei_pipe)
+        qfloor = hc * (1.94 * np.cbrt(ei_pipe * wpos ** 2)) ** 2
         if not buckling:
-            fhel = np.full(n, np.inf)
             hc = np.zeros(n)
         eperp = DOWN - t[:, 2:3] * t
         A0 = -gam[:, None] * eperp + ei[:, None] * gr["G"]
@@ -197,8 +196,9 @@ class Baseline:
             den = 1.0 - c * c * (kap[i] @ kap[i])  # |w|^2 = |t x kappa|^2 = |kappa|^2 (kappa normal to t)
             Bw = B @ w[i]
             X = (-c * Bw + np.sqrt(max(c * c * Bw * Bw + den * max(B @ B, 0.0), 0.0))) / den
-            if -T > fhel[i]:
-                X += hc[i] * T * T
+            if T < 0.0:
+                q = max(np.linalg.norm(wpos[i] * eperp[i] + T * kap[i]), qfloor[i])
+                X += max(hc[i] * T * T - q, 0.0)
             return X
 
         md = gr["md"]

@@ -215,7 +215,7 @@ def test_python_bodies_of_the_kernels_equal_the_compiled_ones(case2, model):
         np.testing.assert_allclose(e1, e2, rtol=1e-13, atol=1e-300)
         # the numpy path's march, compiled and as Python
         _, c, (T, Q, X, _) = _numpy_path(prep, motion, model, L)
-        args = [c.md, c.g, c.b, c.cax, c.crot, c.aa, c.ak, c.aW, c.kk, c.WW, c.kW, c.aw, c.Ww, c.fhel, c.hc, 0.0, 0.0]
+        args = [c.md, c.g, c.b, c.cax, c.crot, c.aa, c.ak, c.aW, c.kk, c.WW, c.kW, c.aw, c.Ww, c.qa, c.qb, c.qf, c.hc, 0.0, 0.0]
         T2, Q2, X2 = np.empty_like(T), np.empty_like(T), np.empty_like(T)
         assert kn.march.py_func(*args, T2, Q2, X2) == -1
         np.testing.assert_allclose(np.c_[T2, Q2, X2], np.c_[T, Q, X], rtol=1e-12)

@@ -58,7 +58,27 @@ def test_straight_inclined_pipe_is_coulomb(tmp_path, model, inc):
     reg = 1e-3 / 0.3  # default regularisation velocity / trip speed: axial share 1/sqrt(1 + reg^2)
     share = 1.0 / math.sqrt(1.0 + reg ** 2)
     assert up.surface_axial_force_N == pytest.approx(W * L * (math.cos(a) + 0.25 * share * math.sin(a)), rel=1e-9)
-    assert dn.surface_axial_force_N == pytest.approx(W * L * (math.cos(a) - 0.25 * share * math.sin(a)), rel=1e-9)
+    mu = 0.25 * share
+    slope = W * (math.cos(a) - mu * math.sin(a))  # Coulomb dF/dx, x from the bit
+    ei = 2.1e11 * math.pi / 64 * (0.127 ** 4 - 0.1086 ** 4)
+    rc = (0.2159 - 0.127) / 2  # pipe-body clearance
+    fsin = 2.0 * math.sqrt(ei * W * math.sin(a) / rc)  # Dawson-Paslay
+    if -slope * L <= fsin:
+        assert dn.surface_axial_force_N == pytest.approx(slope * L, rel=1e-9)
+    else:
+        # At 89 deg the slack-off compression passes F_sin at x_s: above it the contact is
+        # Mitchell's r F^2/(4 EI) (= w sin a at F_sin, checks.buckling), so dF/dx = w cos a - mu hc F^2,
+        # a Riccati equation: F = k coth(c2 k (x - x*)), k = sqrt(w cos a / c2), c2 = mu hc.
+        c2 = mu * rc / (4.0 * ei)
+        k = math.sqrt(W * math.cos(a) / c2)
+        xs = fsin / -slope
+        us = -math.atanh(k / fsin)  # coth(us) = -fsin / k
+        expected = k / math.tanh(us + c2 * k * (L - xs))
+        assert dn.surface_axial_force_N == pytest.approx(expected, rel=2e-4)
+        assert dn.surface_axial_force_N < slope * L  # buckling adds drag
+        F = dn.profiles.axial_force_N
+        below = -F < fsin * (1 - 1e-9)
+        np.testing.assert_allclose(F[below], slope * (L - dn.profiles.md_m[below]), rtol=1e-9, atol=1e-6)
     assert rot.surface_axial_force_N == pytest.approx(W * L * math.cos(a), rel=1e-9)
     wr = 60 * 2 * math.pi / 60 * R
     rshare = wr / math.sqrt(wr ** 2 + 1e-6)
@@ -225,11 +245,13 @@ def test_hookload_monotonic_in_friction_and_ordered(paper_ideal, mu):
 
 
 def test_helical_buckling_contact_adds_torque_mitchell(tmp_path):
-    # Vertical hole, drilling (rotating, no axial motion) with WOB above the helical load:
-    # F(x) = -WOB + w x (x from the bit); where -F > F_hel the wall contact is Mitchell's
-    # r_c F^2 / (4 EI), the only contact in a vertical hole, so
-    # torque = TOB + mu r r_c / (4 EI) * integral (WOB - w x)^2 dx over the buckled length
-    #        = TOB + mu r r_c / (4 EI) * (WOB^3 - F_hel^3) / (3 w).
+    # Vertical hole, drilling (rotating, no axial motion): F(x) = -WOB + w x (x from the bit).
+    # No lateral load in a straight vertical hole, so the wall contact is Mitchell's
+    # r_c F^2 / (4 EI) above Lubinski's load F_v = 1.94 (EI w^2)^(1/3), less its value there
+    # (checks.buckled_extra_contact_N_per_m: continuous at F_v, no jump at F_hel), r_c the
+    # pipe-body clearance:
+    # torque = mu r r_c / (4 EI) * integral (P^2 - F_v^2) dx,  P = WOB - w x > F_v
+    #        = mu r r_c / (4 EI) * ((WOB^3 - F_v^3)/3 - F_v^2 (WOB - F_v)) / w.
     straight(tmp_path, 0.0)
     sc = td.load_scenario(write_scenario(tmp_path / "h.toml", "s.csv", ds=1.0, mu=0.3))
     wob = 1.2e5
@@ -238,9 +260,11 @@ def test_helical_buckling_contact_adds_torque_mitchell(tmp_path):
     ei = sec.ei_Nm2
     rc = (0.2159 - 0.127) / 2
     fhel = 5.55 * (ei * W ** 2) ** (1 / 3)  # Wu & Juvkam-Wold vertical helical load
-    assert r.profiles.extra["helical_critical_N"][-1] == pytest.approx(fhel, rel=1e-12)
+    fv = 1.94 * (ei * W ** 2) ** (1 / 3)  # Lubinski vertical sinusoidal load
+    assert r.profiles.extra["helical_critical_N"][-1] == pytest.approx(fhel, rel=1e-10)
+    assert r.profiles.extra["sinusoidal_critical_N"][-1] == pytest.approx(fv, rel=1e-10)
     rshare = (2 * math.pi * R) / math.hypot(2 * math.pi * R, 1e-3)  # 60 rpm, 1 mm/s regularisation
-    expected = 0.3 * R * rshare * rc / (4 * ei) * (wob ** 3 - fhel ** 3) / (3 * W)
+    expected = 0.3 * R * rshare * rc / (4 * ei) * ((wob ** 3 - fv ** 3) / 3 - fv ** 2 * (wob - fv)) / W
     assert r.surface_torque_Nm == pytest.approx(expected, rel=2e-3)
     top, bottom = r.checks.buckling["helical"][0]
     assert bottom == pytest.approx(3000.0)

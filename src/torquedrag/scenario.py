@@ -162,6 +162,8 @@ def _section(t: _Table) -> Section:
         youngs_modulus_Pa=t.get("youngs_modulus_Pa", float, 2.1e11),
         yield_strength_Pa=t.get("yield_strength_Pa", float),
         tool_joint_od_m=t.get("tool_joint_od_m", float),
+        tool_joint_makeup_torque_Nm=t.get("tool_joint_makeup_torque_Nm", float),
+        joint_length_m=t.get("joint_length_m", float),
     )
     t.done()
     return s

@@ -1,5 +1,5 @@
-"""Engineering checks on T&D profiles: buckling (Dawson-Paslay, Lubinski, Chen, Mitchell) and
-pipe-body strength (API RP 7G, von Mises).  Pure vectorised functions of SI numpy arrays."""
+"""Engineering checks on T&D profiles: buckling (Dawson-Paslay, Lubinski, Chen, Mitchell; curved
+holes) and strength (API RP 7G, von Mises, Lubinski tool-joint bending, make-up torque).  Pure vectorised functions of SI numpy arrays."""
 from .buckling import (
     CHEN_HELICAL_RATIO,
     LUBINSKI_VERTICAL_SINUSOIDAL,
@@ -7,10 +7,13 @@ from .buckling import (
     WU_VERTICAL_HELICAL,
     WU_VERTICAL_SINUSOIDAL,
     BucklingMode,
+    buckled_extra_contact_N_per_m,
     buckling_mode,
     helical_contact_force_N_per_m,
     helical_critical_force_N,
     intervals,
+    lateral_load_N_per_m,
+    local_buckling_mode,
     sinusoidal_critical_force_N,
 )
 from .strength import (
@@ -28,6 +31,7 @@ from .strength import (
     axial_stress_worst_fibre_Pa,
     bending_stress_Pa,
     combined_torsional_yield_Nm,
+    lubinski_magnification,
     max_overpull_N,
     polar_moment_m4,
     polar_section_modulus_m3,
@@ -36,6 +40,7 @@ from .strength import (
     section_modulus_m3,
     shear_stress_Pa,
     tensile_yield_N,
+    torque_limit_Nm,
     torsional_yield_Nm,
     von_mises_Pa,
 )
@@ -43,7 +48,8 @@ from .strength import (
 __all__ = [
     "CHEN_HELICAL_RATIO", "LUBINSKI_VERTICAL_SINUSOIDAL", "WU_HELICAL_RATIO", "WU_VERTICAL_HELICAL",
     "WU_VERTICAL_SINUSOIDAL", "BucklingMode", "buckling_mode", "helical_contact_force_N_per_m",
-    "helical_critical_force_N", "intervals", "sinusoidal_critical_force_N",
+    "helical_critical_force_N", "intervals", "sinusoidal_critical_force_N", "buckled_extra_contact_N_per_m",
+    "lateral_load_N_per_m", "local_buckling_mode", "lubinski_magnification", "torque_limit_Nm",
     "E75", "E_STEEL_PA", "G105", "GRADES", "PSI_PA", "S135", "SAFETY_FACTOR_CAP", "SHEAR_YIELD_FACTOR",
     "X95", "PipeGrade", "area_m2", "axial_stress_worst_fibre_Pa", "bending_stress_Pa",
     "combined_torsional_yield_Nm", "max_overpull_N", "polar_moment_m4", "polar_section_modulus_m3",

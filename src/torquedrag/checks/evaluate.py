@@ -23,6 +23,11 @@ class CheckResult:
     min_safety_factor_md_m: float | None = None
     max_overpull_N: float | None = None
     notes: tuple[str, ...] = ()
+    #: torque limit at the station with the least torque margin [N m], its MD, and what sets it
+    #: there: "tool-joint make-up torque" or "tube torsional yield"
+    torque_limit_Nm: float | None = None
+    torque_limit_md_m: float | None = None
+    torque_limit_governed_by: str | None = None
 
     def summary(self) -> dict:
         return {
@@ -32,6 +37,9 @@ class CheckResult:
             "min_safety_factor": self.min_safety_factor,
             "min_safety_factor_md_m": self.min_safety_factor_md_m,
             "max_overpull_N": self.max_overpull_N,
+            "torque_limit_Nm": self.torque_limit_Nm,
+            "torque_limit_md_m": self.torque_limit_md_m,
+            "torque_limit_governed_by": self.torque_limit_governed_by,
         }
 
     def table_lines(self) -> list[str]:
@@ -44,6 +52,9 @@ class CheckResult:
             warn = "   PIPE YIELDS (< 1)" if self.min_safety_factor < 1.0 else ""
             out.append(f"min safety factor  {self.min_safety_factor:10.2f}   (von Mises, at {self.min_safety_factor_md_m:.0f} m MD)"
                        + warn)
+        if self.torque_limit_Nm is not None:
+            out.append(f"torque limit       {self.torque_limit_Nm / 1e3:10.2f} kN·m (at {self.torque_limit_md_m:.0f} m MD, "
+                       f"least margin; set by the {self.torque_limit_governed_by})")
         if self.max_overpull_N is not None:
             out.append(f"max overpull       {self.max_overpull_N / 1e3:10.1f} kN  (to {DESIGN_FACTOR:g} x tensile yield of the weakest section)")
         out.extend(f"note               {n}" for n in self.notes)
@@ -53,14 +64,15 @@ class CheckResult:
 def lock_up_state(*, axial_velocity_m_per_s: float, rpm: float, surface_axial_force_N: float, hookload_N: float,
                   surface_torque_Nm: float, diverged_md_m: float | None, rig_limits: dict,
                   weight_on_bit_N: float = 0.0,
-                  tension_excess_md_m: float | None = None, torsion_excess_md_m: float | None = None) -> tuple[bool, str]:
+                  tension_excess_md_m: float | None = None, torsion_excess_md_m: float | None = None,
+                  torsion_excess_by: str = "the pipe's combined torsional yield") -> tuple[bool, str]:
     """Lock-up as the paper describes it (Sect. 3), plus rig and pipe limits.
 
     Running in / drilling locks up when the surface would have to push (F_t(surface) <= 0)
     or helical buckling makes the compression grow without bound; pulling out is
     dead-locked when the hookload exceeds the rig capacity or the pipe's allowable tension;
-    rotation is impossible when the torque exceeds the top drive's limit or the pipe's
-    torsional yield.
+    rotation is impossible when the torque exceeds the top drive's limit or the string's
+    torque limit (``torsion_excess_by``: the tube's torsional yield or the tool-joint make-up torque).
     """
     a = axial_velocity_m_per_s
     why = []  # every limit that is hit, the most fundamental first
@@ -82,70 +94,102 @@ def lock_up_state(*, axial_velocity_m_per_s: float, rpm: float, surface_axial_fo
         why.append(f"cannot rotate: surface torque {surface_torque_Nm / 1e3:.2f} kN·m exceeds the top-drive limit "
                    f"{tq / 1e3:.2f} kN·m")
     if rpm != 0 and torsion_excess_md_m is not None:
-        why.append(f"cannot rotate: torque exceeds the pipe's combined torsional yield at {torsion_excess_md_m:.0f} m MD")
+        why.append(f"cannot rotate: torque exceeds {torsion_excess_by} at {torsion_excess_md_m:.0f} m MD")
     return bool(why), "; ".join(why)
 
 
-def evaluate(md_m, axial_force_N, torque_Nm, curvature_1_per_m, *, section_od_m, section_id_m, section_E_Pa,
-             section_yield_Pa, fsin_N, fhel_N, hcoef, motion, hookload_N, surface_torque_Nm, diverged_md_m,
-             rig_limits, weight_on_bit_N: float = 0.0) -> tuple[CheckResult, dict]:
+def evaluate(md_m, axial_force_N, torque_Nm, curvature_1_per_m, *, inclination_rad, build_1_per_m, section_od_m,
+             section_id_m, section_E_Pa, section_yield_Pa, section_w_N_per_m, clearance_m, half_joint_length_m,
+             makeup_torque_Nm, motion, hookload_N, surface_torque_Nm, diverged_md_m, rig_limits,
+             weight_on_bit_N: float = 0.0, notes: tuple[str, ...] = ()) -> tuple[CheckResult, dict]:
     """Checks along the string; returns the scalars and a dict of per-node profiles.
 
-    After a helical lock-up the loads above the divergence are NaN: the checks then cover
-    the part of the string below it, and the profiles above it are NaN (mode 0).
+    Buckling (checks.buckling): curved-hole critical loads from the curvature |kappa| and its
+    component towards the high side ``build_1_per_m``, the pipe-body ``clearance_m``, the buoyed
+    weight; the mode by the criterion at the actual load; the extra wall contact of buckled pipe
+    (the one the march added).  Strength: von Mises with Lubinski's tool-joint bending
+    magnification (``half_joint_length_m``, 0 = no tool joints), torque limit = min(combined
+    torsional yield, ``makeup_torque_Nm``; inf = unknown).  After a helical lock-up the loads
+    above the divergence are NaN: the checks then cover the part of the string below it, and the
+    profiles above it are NaN (mode 0).  ``notes`` are passed through (e.g. unknown make-up torques).
     """
+    arrays = dict(curvature_1_per_m=curvature_1_per_m, inclination_rad=inclination_rad, build_1_per_m=build_1_per_m,
+                  section_od_m=section_od_m, section_id_m=section_id_m, section_E_Pa=section_E_Pa,
+                  section_yield_Pa=section_yield_Pa, section_w_N_per_m=section_w_N_per_m, clearance_m=clearance_m,
+                  half_joint_length_m=half_joint_length_m, makeup_torque_Nm=makeup_torque_Nm)
     F_all = np.asarray(axial_force_N, dtype=float)
     ok = np.isfinite(F_all) & np.isfinite(np.asarray(torque_Nm, dtype=float))
     if not ok.all():
         k0 = int(np.argmax(ok)) if ok.any() else len(F_all)
         sl = slice(k0, None)
         pick = lambda a: np.broadcast_to(np.asarray(a, dtype=float), F_all.shape)[sl]
-        res, extra = evaluate(pick(md_m), F_all[sl], pick(torque_Nm), pick(curvature_1_per_m),
-                              section_od_m=pick(section_od_m), section_id_m=pick(section_id_m),
-                              section_E_Pa=pick(section_E_Pa), section_yield_Pa=pick(section_yield_Pa),
-                              fsin_N=pick(fsin_N), fhel_N=pick(fhel_N), hcoef=pick(hcoef), motion=motion,
-                              hookload_N=hookload_N, surface_torque_Nm=surface_torque_Nm,
-                              diverged_md_m=diverged_md_m, rig_limits=rig_limits, weight_on_bit_N=weight_on_bit_N) \
+        res, extra = evaluate(pick(md_m), F_all[sl], pick(torque_Nm), **{k: pick(v) for k, v in arrays.items()},
+                              motion=motion, hookload_N=hookload_N, surface_torque_Nm=surface_torque_Nm,
+                              diverged_md_m=diverged_md_m, rig_limits=rig_limits, weight_on_bit_N=weight_on_bit_N,
+                              notes=notes) \
             if k0 < len(F_all) else (None, {})
         full = {}
         for key, v in extra.items():
-            pad = np.zeros(k0, dtype=v.dtype) if v.dtype.kind in "iu" else np.full(k0, np.nan)
+            pad = np.zeros(k0, dtype=v.dtype) if v.dtype.kind in "iub" else np.full(k0, np.nan)
             full[key] = np.concatenate([pad, v])
         if res is None:
             lock, why = lock_up_state(axial_velocity_m_per_s=motion.axial_velocity_m_per_s, rpm=motion.rpm,
                                       surface_axial_force_N=float("nan"), hookload_N=hookload_N,
                                       surface_torque_Nm=surface_torque_Nm, diverged_md_m=diverged_md_m,
                                       rig_limits=rig_limits, weight_on_bit_N=weight_on_bit_N)
-            res = CheckResult(lock, why, {"sinusoidal": [], "helical": []})
+            res = CheckResult(lock, why, {"sinusoidal": [], "helical": []}, notes=tuple(notes))
         return res, full
     F = F_all
-    mode = bk.buckling_mode(F, fsin_N, fhel_N)
-    extra = {"sinusoidal_critical_N": np.asarray(fsin_N, float), "helical_critical_N": np.asarray(fhel_N, float),
-             "buckling_mode": mode.astype(np.int8),
-             "helical_contact_N_per_m": np.where(mode == 2, hcoef * F * F, 0.0)}
+    v = {k: np.broadcast_to(np.asarray(a, dtype=float), F.shape) for k, a in arrays.items()}
+    kap = np.abs(v["curvature_1_per_m"])
+    build = np.clip(v["build_1_per_m"], -kap, kap)
+    ei = v["section_E_Pa"] * stg.second_moment_m4(v["section_od_m"], v["section_id_m"])
+    wpos = np.maximum(v["section_w_N_per_m"], 0.0)
+    inc, r = v["inclination_rad"], v["clearance_m"]
+    geo = dict(curvature_1_per_m=kap, build_1_per_m=build)
+    fsin = bk.sinusoidal_critical_force_N(inc, ei, wpos, r, **geo)
+    fhel = bk.helical_critical_force_N(inc, ei, wpos, r, **geo)
+    mode = bk.local_buckling_mode(F, inc, ei, wpos, r, **geo)
+    q = bk.lateral_load_N_per_m(F, inc, wpos, kap, build)
+    extra = {"sinusoidal_critical_N": fsin, "helical_critical_N": fhel, "buckling_mode": mode.astype(np.int8),
+             "lateral_load_N_per_m": q,
+             "buckling_contact_N_per_m": bk.buckled_extra_contact_N_per_m(F, ei, r, q, wpos)}
     buck = {"sinusoidal": bk.intervals(md_m, mode == 1), "helical": bk.intervals(md_m, mode == 2)}
-    notes = []
+    notes = list(notes)
     min_sf = min_md = overpull = None
     tex = tox = None
-    if np.all(np.isfinite(section_yield_Pa)):
-        vm = stg.von_mises_Pa(F, torque_Nm, curvature_1_per_m, section_od_m, section_id_m, section_E_Pa)
-        sf = stg.safety_factor(section_yield_Pa, vm)
-        limit = DESIGN_FACTOR * stg.tensile_yield_N(section_od_m, section_id_m, section_yield_Pa)
-        qlim = stg.combined_torsional_yield_Nm(np.clip(F, -limit / DESIGN_FACTOR, limit / DESIGN_FACTOR),
-                                               section_od_m, section_id_m, section_yield_Pa)
-        extra.update(von_mises_Pa=vm, safety_factor=sf, tension_limit_N=limit, torsional_limit_Nm=qlim)
+    tq_lim = tq_md = tq_by = None
+    tox_by = "the pipe's combined torsional yield"
+    yld = v["section_yield_Pa"]
+    if np.all(np.isfinite(yld)):
+        od, idm, E = v["section_od_m"], v["section_id_m"], v["section_E_Pa"]
+        mag = stg.lubinski_magnification(F, ei, v["half_joint_length_m"])
+        vm = stg.von_mises_Pa(F, torque_Nm, kap, od, idm, E, bending_magnification=mag)
+        sf = stg.safety_factor(yld, vm)
+        limit = DESIGN_FACTOR * stg.tensile_yield_N(od, idm, yld)
+        qtube = stg.combined_torsional_yield_Nm(np.clip(F, -limit / DESIGN_FACTOR, limit / DESIGN_FACTOR), od, idm, yld)
+        qlim, by_joint = stg.torque_limit_Nm(qtube, v["makeup_torque_Nm"])
+        extra.update(von_mises_Pa=vm, safety_factor=sf, tension_limit_N=limit, torsional_limit_Nm=qlim,
+                     tube_torsional_limit_Nm=qtube, torque_limit_by_tool_joint=by_joint.astype(np.int8),
+                     bending_magnification=mag)
         i = int(np.argmin(sf))
         min_sf, min_md = float(sf[i]), float(md_m[i])
         overpull = float(np.min(limit - F))
         over = np.nonzero(F > limit)[0]
         tex = float(md_m[over[0]]) if over.size else None
-        tover = np.nonzero(np.abs(torque_Nm) > qlim)[0]
-        tox = float(md_m[tover[0]]) if tover.size else None
+        margin = qlim - np.abs(torque_Nm)
+        k = int(np.argmin(margin))
+        tq_lim, tq_md = float(qlim[k]), float(md_m[k])
+        tq_by = "tool-joint make-up torque" if by_joint[k] else "tube torsional yield"
+        tover = np.nonzero(margin < 0.0)[0]
+        if tover.size:
+            tox = float(md_m[tover[0]])
+            tox_by = ("the tool-joint make-up torque" if by_joint[tover[0]] else "the pipe's combined torsional yield")
     else:
         notes.append("strength checks skipped: give yield_strength_Pa for every string section")
     lock, why = lock_up_state(axial_velocity_m_per_s=motion.axial_velocity_m_per_s, rpm=motion.rpm,
                               surface_axial_force_N=float(F[0]), hookload_N=hookload_N,
                               surface_torque_Nm=surface_torque_Nm, diverged_md_m=diverged_md_m,
                               rig_limits=rig_limits, tension_excess_md_m=tex, torsion_excess_md_m=tox,
-                              weight_on_bit_N=weight_on_bit_N)
-    return CheckResult(lock, why, buck, min_sf, min_md, overpull, tuple(notes)), extra
+                              torsion_excess_by=tox_by, weight_on_bit_N=weight_on_bit_N)
+    return CheckResult(lock, why, buck, min_sf, min_md, overpull, tuple(notes), tq_lim, tq_md, tq_by), extra

@@ -2,13 +2,18 @@
 
 All inputs are SI (m, N, N m, Pa, 1/m) and broadcast together as numpy arrays; every
 function returns a float array (a numpy scalar for scalar inputs), finite for valid input.
-Pressure (triaxial) terms and tool-joint limits are not included: these are pipe-body checks.
+Pipe-body checks plus two tool-joint effects: Lubinski's bending-stress magnification next to
+the tool joints in a dogleg under tension, and the torque limit min(tube torsional yield,
+tool-joint make-up torque).  Pressure (triaxial) terms are not included.
 
 References
 ----------
 * API RP 7G, *Recommended Practice for Drill Stem Design and Operating Limits*, 16th ed.
   (1998), sec. 4 / App. A: P_y = Y_m A; Q = 0.096167 J Y_m / D; combined
   Q = 0.096167 (J/D) sqrt(Y_m^2 - P^2/A^2)  (US units: lbf ft, in^4, psi, in, lbf, in^2).
+* Lubinski, A. 1961, "Maximum permissible dog-legs in rotary boreholes", JPT 13(2), SPE-1543-G;
+  API RP 7G App. A (bending stress in a dogleg): sigma_b = (E D c / 2) K L / tanh(K L),
+  K = sqrt(T / (E I)), L = half the distance between tool joints (180 in for range 2).
 * von Mises yield criterion for a tube under axial stress and torsional shear:
   sigma_vm = sqrt(sigma_a^2 + 3 tau^2) (e.g. Timoshenko, *Strength of Materials*).
 """
@@ -190,14 +195,56 @@ def bending_stress_Pa(curvature_1_per_m, od_m, e_Pa=E_STEEL_PA) -> np.ndarray:
     return e * np.abs(k) * od / 2.0
 
 
-def axial_stress_worst_fibre_Pa(axial_force_N, curvature_1_per_m, od_m, id_m, e_Pa=E_STEEL_PA) -> np.ndarray:
-    """Axial stress at the worst fibre: F/A + sign(F) sigma_b [Pa] (|.| maximised; sign of F kept).
+def lubinski_magnification(tension_N, ei_Nm2, half_joint_length_m) -> np.ndarray:
+    """Bending-stress magnification next to a tool joint in a dogleg, K L / tanh(K L) [-] (>= 1).
 
-    Tension positive. At F = 0 the tensile side (+sigma_b) is returned.
+    Lubinski (1961), API RP 7G App. A: in tension T the pipe body between tool joints (which
+    hold it off the wall) straightens and its curvature concentrates at the joints:
+    sigma_b = (E D kappa / 2) K L / tanh(K L), K = sqrt(T / (E I)), L = half the distance between
+    tool joints [m].  Examples: 5 in 19.5 lb/ft (E I = 1.25e6 N m2), range 2 (L = 4.572 m) at
+    1000 kN: K L = 4.09, factor 4.09.  1 where T <= 0 (the formula is for tension; compressed
+    pipe is covered by the buckling checks) or L = 0 (pipe without tool joints).
+    """
+    where = "strength.lubinski_magnification"
+    t = _checked(where, "tension_N", tension_N)
+    ei = _checked(where, "ei_Nm2", ei_Nm2, low=0.0, strict=True)
+    half = _checked(where, "half_joint_length_m", half_joint_length_m, low=0.0)
+    x = half * np.sqrt(np.maximum(t, 0.0) / ei)
+    small = x < 1e-4
+    xs = np.where(small, 1.0, x)
+    return np.where(small, 1.0 + x * x / 3.0, xs / np.tanh(xs))
+
+
+def torque_limit_Nm(tube_limit_Nm, makeup_torque_Nm) -> tuple[np.ndarray, np.ndarray]:
+    """(limit, by_tool_joint): min(tube torsional limit, tool-joint make-up torque) [N m] and where the joint governs.
+
+    The make-up torque is the torque a rotary-shoulder connection is made up to; downhole
+    torque above it makes the connection up further (API RP 7G practice: the string's torque
+    limit is the lower of the two, usually the make-up torque).  ``makeup_torque_Nm`` = inf
+    (or NaN) means unknown/no connection: the tube's limit alone.
+    """
+    where = "strength.torque_limit_Nm"
+    q = _checked(where, "tube_limit_Nm", tube_limit_Nm, low=0.0)
+    mu = np.asarray(makeup_torque_Nm, dtype=float)
+    mu = np.where(np.isnan(mu), np.inf, mu)
+    if (mu <= 0.0).any():
+        raise InputError(where, "makeup_torque_Nm", makeup_torque_Nm, "expected make-up torques > 0 N m (inf: unknown)")
+    q, mu = np.broadcast_arrays(q, mu)
+    by_joint = mu < q
+    return np.where(by_joint, mu, q), by_joint
+
+
+def axial_stress_worst_fibre_Pa(axial_force_N, curvature_1_per_m, od_m, id_m, e_Pa=E_STEEL_PA, *,
+                                bending_magnification=1.0) -> np.ndarray:
+    """Axial stress at the worst fibre: F/A + sign(F) m sigma_b [Pa] (|.| maximised; sign of F kept).
+
+    Tension positive. At F = 0 the tensile side (+sigma_b) is returned.  ``bending_magnification``
+    m >= 1 multiplies the bending stress (:func:`lubinski_magnification` at tool joints).
     """
     where = "strength.axial_stress_worst_fibre_Pa"
     f = _checked(where, "axial_force_N", axial_force_N)
-    sb = bending_stress_Pa(curvature_1_per_m, od_m, e_Pa)
+    mag = _checked(where, "bending_magnification", bending_magnification, low=1.0 - 1e-12)
+    sb = mag * bending_stress_Pa(curvature_1_per_m, od_m, e_Pa)
     sa = f / area_m2(od_m, id_m)
     return sa + np.where(f < 0.0, -1.0, 1.0) * sb
 
@@ -209,13 +256,16 @@ def shear_stress_Pa(torque_Nm, od_m, id_m) -> np.ndarray:
     return np.abs(t) / polar_section_modulus_m3(od_m, id_m)
 
 
-def von_mises_Pa(axial_force_N, torque_Nm, curvature_1_per_m, od_m, id_m, e_Pa=E_STEEL_PA) -> np.ndarray:
+def von_mises_Pa(axial_force_N, torque_Nm, curvature_1_per_m, od_m, id_m, e_Pa=E_STEEL_PA, *,
+                 bending_magnification=1.0) -> np.ndarray:
     """von Mises equivalent stress sqrt(sigma_a^2 + 3 tau^2) at the worst outer fibre [Pa].
 
-    sigma_a = F/A +- E kappa OD/2 (bending sign that maximises |sigma_a|), tau = T (OD/2)/J.
+    sigma_a = F/A +- m E kappa OD/2 (bending sign that maximises |sigma_a|; m the
+    ``bending_magnification``, e.g. :func:`lubinski_magnification`), tau = T (OD/2)/J.
     No pressure terms (radial/hoop stresses are neglected).
     """
-    sa = axial_stress_worst_fibre_Pa(axial_force_N, curvature_1_per_m, od_m, id_m, e_Pa)
+    sa = axial_stress_worst_fibre_Pa(axial_force_N, curvature_1_per_m, od_m, id_m, e_Pa,
+                                     bending_magnification=bending_magnification)
     tau = shear_stress_Pa(torque_Nm, od_m, id_m)
     return np.sqrt(sa**2 + 3.0 * tau**2)
 

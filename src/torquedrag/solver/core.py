@@ -42,11 +42,11 @@ class NodeCoefficients:
     kW: np.ndarray
     aw: np.ndarray
     Ww: np.ndarray
-    fhel: np.ndarray
+    qa: np.ndarray      # buckling: lateral load q^2 = qa + qb T + kk T^2, floor qf, Mitchell's hc = r/(4 EI)
+    qb: np.ndarray
+    qf: np.ndarray
     hc: np.ndarray
     # kept for profiles and checks
-    fsin: np.ndarray
-    fhel_crit: np.ndarray
     od: np.ndarray
     idm: np.ndarray
     E: np.ndarray
@@ -83,14 +83,14 @@ def coefficients(sg: StringGrid, string: DrillString, hole: Hole, fluid: Fluid, 
     idm = prof([s.id_m for s in secs])
     E = prof([s.youngs_modulus_Pa for s in secs])
     yld = prof([np.nan if s.yield_strength_Pa is None else s.yield_strength_Pa for s in secs])
-    # buckling: radial clearance from the contact (tool-joint) OD; buoyed weight >= 0
-    clear = np.maximum(0.5 * hole.diameter_m - r, 1e-6)
-    inc = np.arctan2(np.hypot(sg.t[:, 0], sg.t[:, 1]), sg.t[:, 2])
+    # buckling (checks.buckling): pipe-body clearance, buoyed weight >= 0, lateral load of the
+    # unbuckled pipe q = |w e_perp + T kappa|, floor at Lubinski's vertical load
+    clear = np.maximum(0.5 * (hole.diameter_m - od), 1e-6)
     wpos = np.maximum(gam, 0.0)
-    fsin = bk.sinusoidal_critical_force_N(inc, ei_pipe, wpos, clear)
-    fhel = bk.helical_critical_force_N(inc, ei_pipe, wpos, clear)
-    hc = clear / (4.0 * ei_pipe) if buckling else np.zeros_like(gam)
-    fhel_k = fhel if buckling else np.full_like(gam, np.inf)
+    hc = clear / (4.0 * ei_pipe)
+    qf = hc * (bk.LUBINSKI_VERTICAL_SINUSOIDAL * np.cbrt(ei_pipe * wpos ** 2)) ** 2
+    if not buckling:
+        hc = np.zeros_like(gam)
     sa, sr = motion.shares(r, v_reg_m_per_s)
     t = sg.t
     eperp = _DOWN[None, :] - t[:, 2:3] * t
@@ -104,8 +104,8 @@ def coefficients(sg: StringGrid, string: DrillString, hole: Hole, fluid: Fluid, 
     return NodeCoefficients(
         md=sg.md_m, g=gam * sg.tz, b=ei * sg.kF, cax=mu * sa, crot=mu * r * sr,
         aa=_dot(A0, A0), ak=_dot(A0, kap), aW=_dot(A0, Wp), kk=_dot(kap, kap), WW=_dot(Wp, Wp),
-        kW=_dot(kap, Wp), aw=_dot(A0, w), Ww=_dot(Wp, w), fhel=fhel_k, hc=hc,
-        fsin=fsin, fhel_crit=fhel, od=od, idm=idm, E=E, yld=yld,
+        kW=_dot(kap, Wp), aw=_dot(A0, w), Ww=_dot(Wp, w), qa=wpos ** 2 * _dot(eperp, eperp),
+        qb=2.0 * wpos * _dot(eperp, kap), qf=qf, hc=hc, od=od, idm=idm, E=E, yld=yld,
         gamma=gam, mu=mu, radius=r, share_ax=sa, A0=A0)
 
 
@@ -115,7 +115,7 @@ def run_march(c: NodeCoefficients, weight_on_bit_N: float, torque_on_bit_Nm: flo
     T = np.empty(n)
     Q = np.empty(n)
     X = np.empty(n)
-    status = march(c.md, c.g, c.b, c.cax, c.crot, c.aa, c.ak, c.aW, c.kk, c.WW, c.kW, c.aw, c.Ww, c.fhel, c.hc,
+    status = march(c.md, c.g, c.b, c.cax, c.crot, c.aa, c.ak, c.aW, c.kk, c.WW, c.kW, c.aw, c.Ww, c.qa, c.qb, c.qf, c.hc,
                    -float(weight_on_bit_N), float(torque_on_bit_Nm), T, Q, X)
     if not (np.isfinite(T).all() and np.isfinite(Q).all() and np.isfinite(X).all()):
         raise SolverError("the march produced non-finite forces: check the geometry and inputs")
@@ -138,8 +138,8 @@ def _table_coefficients(coef: np.ndarray, sg: StringGrid, model: str) -> NodeCoe
     return NodeCoefficients(
         md=coef[kn.C_MD], g=coef[kn.C_G], b=coef[kn.C_B], cax=coef[kn.C_CAX], crot=coef[kn.C_CROT],
         aa=coef[kn.C_AA], ak=coef[kn.C_AK], aW=coef[kn.C_AW], kk=coef[kn.C_KK], WW=coef[kn.C_WW], kW=coef[kn.C_KW],
-        aw=coef[kn.C_AWW], Ww=coef[kn.C_WWW], fhel=coef[kn.C_FHEL], hc=coef[kn.C_HC], fsin=coef[kn.C_FSIN],
-        fhel_crit=coef[kn.C_FHELC], od=coef[kn.C_OD], idm=coef[kn.C_ID], E=coef[kn.C_E], yld=coef[kn.C_YLD],
+        aw=coef[kn.C_AWW], Ww=coef[kn.C_WWW], qa=coef[kn.C_QA], qb=coef[kn.C_QB], qf=coef[kn.C_QF],
+        hc=coef[kn.C_HC], od=coef[kn.C_OD], idm=coef[kn.C_ID], E=coef[kn.C_E], yld=coef[kn.C_YLD],
         gamma=coef[kn.C_GAM], mu=coef[kn.C_MU], radius=coef[kn.C_R], share_ax=coef[kn.C_SA], A0=A0)
 
 
@@ -205,10 +205,10 @@ def solve_on_grid(grid: AxisGrid, string: DrillString, hole: Hole, fluid: Fluid,
     hook = float(T[0] + block_weight_N)
     if profiles:
         prof = _profiles(sg, c, T, Q, X, stiff=model == "stiff")
-        checks, extra = evaluate(sg.md_m, T, Q, prof.curvature_1_per_m, section_od_m=c.od, section_id_m=c.idm,
-                                 section_E_Pa=c.E, section_yield_Pa=c.yld, fsin_N=c.fsin, fhel_N=c.fhel_crit,
-                                 hcoef=c.hc, motion=motion, hookload_N=hook, surface_torque_Nm=float(Q[0]),
-                                 diverged_md_m=diverged, rig_limits=limits, weight_on_bit_N=weight_on_bit_N)
+        checks, extra = evaluate(sg.md_m, T, Q, prof.curvature_1_per_m, **_check_inputs(sg, c, string, hole, L),
+                                 motion=motion, hookload_N=hook, surface_torque_Nm=float(Q[0]),
+                                 diverged_md_m=diverged, rig_limits=limits, weight_on_bit_N=weight_on_bit_N,
+                                 notes=_makeup_notes(string))
         prof.extra.update(extra)
         for v in extra.values():
             v.setflags(write=False)
@@ -227,6 +227,40 @@ def solve_on_grid(grid: AxisGrid, string: DrillString, hole: Hole, fluid: Fluid,
         block_weight_N=float(block_weight_N), surface_torque_Nm=float(Q[0]),
         weight_on_bit_N=float(weight_on_bit_N), torque_on_bit_Nm=float(torque_on_bit_Nm),
         max_contact_force_N_per_m=xmax, profiles=prof, notes=tuple(notes))
+
+
+_UNKNOWN = 1e30  # make-up torque placeholder for "unknown" in cell averages (finite, so averages stay defined)
+
+
+def _check_inputs(sg: StringGrid, c: NodeCoefficients, string: DrillString, hole: Hole, L: float) -> dict:
+    """Per-node inputs of checks.evaluate besides the loads: geometry for the curved-hole buckling
+    loads, pipe-body clearance, tool-joint spacing and make-up torque (inf = unknown)."""
+    t, kap = sg.t, sg.kappa
+    eperp = _DOWN[None, :] - t[:, 2:3] * t
+    s = np.linalg.norm(eperp, axis=1)
+    # build rate: curvature component towards the high side (-e_perp/|e_perp|); 0 where vertical
+    build = np.where(s > 1e-12, -_dot(eperp, kap) / np.maximum(s, 1e-300), 0.0)
+    prof = lambda vals: string.property_profile(vals, L, sg.cell_lo_m, sg.cell_hi_m)
+    mut = prof([_UNKNOWN if s_.tool_joint_makeup_torque_Nm is None else s_.tool_joint_makeup_torque_Nm
+                for s_ in string.sections])
+    return dict(inclination_rad=np.arctan2(np.hypot(t[:, 0], t[:, 1]), t[:, 2]), build_1_per_m=build,
+                section_od_m=c.od, section_id_m=c.idm, section_E_Pa=c.E, section_yield_Pa=c.yld,
+                section_w_N_per_m=c.gamma, clearance_m=np.maximum(0.5 * (hole.diameter_m - c.od), 1e-6),
+                half_joint_length_m=prof([s_.half_joint_length_m for s_ in string.sections]),
+                makeup_torque_Nm=np.where(mut > 0.1 * _UNKNOWN, np.inf, mut))
+
+
+def _makeup_notes(string: DrillString) -> tuple[str, ...]:
+    """A note naming the sections whose make-up torque is unknown (when the strength checks run)."""
+    secs = string.sections
+    if any(s.yield_strength_Pa is None for s in secs):
+        return ()
+    unknown = [s.name for s in secs if s.tool_joint_makeup_torque_Nm is None]
+    if not unknown:
+        return ()
+    return ("tool-joint make-up torque unknown for " + ", ".join(f"'{n}'" for n in unknown)
+            + ": the torque limit there is the tube's torsional yield only, usually higher than the connection's "
+              "(give tool_joint_makeup_torque_Nm)",)
 
 
 def _profiles(sg: StringGrid, c: NodeCoefficients, T, Q, X, *, stiff: bool) -> Profiles:

@@ -7,10 +7,12 @@ With X = |f_cont| the contact force per length [N/m] (Eq. 18-19), per node i:
     dT/dMD = -g_i + b_i - cax_i * X          (gravity, k_R F_n term, axial friction)
     dQ/dMD = -crot_i * X                     (rotary friction moment)
 
-In helically buckled cells (compression -T above the helical critical load fhel_i) the
-wall contact grows by Mitchell's r F^2 / (4 E I) = hc_i T^2, which adds to X in both
-friction terms.  If the compression grows without bound (above COMPRESSION_CAP_N) the
-march stops there: helical lock-up.
+Buckled pipe (checks.buckling.buckled_extra_contact_N_per_m): where Mitchell's helix contact
+hc_i T^2 = r T^2 / (4 E I) (r the pipe-body clearance) exceeds the lateral load of the
+unbuckled pipe q = |w e_perp + T kappa| (q^2 = qa_i + qb_i T + kk_i T^2, floored at qf_i, the
+value at Lubinski's vertical load), the difference adds to X in both friction terms: zero up to
+the sinusoidal load, continuous through it and through the helical load.  If the compression
+grows without bound (above COMPRESSION_CAP_N) the march stops there: helical lock-up.
 
 and X solves |B + m_t w| = X with B = A0 - T kappa + Q Wp, m_t = -crot X (Eq. 18's
 k_R m_t term) -- a quadratic with the closed-form root below.  The march is the explicit
@@ -44,8 +46,7 @@ import os
 
 import numpy as np
 
-from ..checks.buckling import CHEN_HELICAL_RATIO as _SQRT2
-from ..checks.buckling import LUBINSKI_VERTICAL_SINUSOIDAL, WU_VERTICAL_HELICAL
+from ..checks.buckling import LUBINSKI_VERTICAL_SINUSOIDAL
 
 try:  # optional compiled kernel
     import numba as _numba
@@ -154,15 +155,28 @@ COMPRESSION_CAP_N = 1.0e9
 
 
 @_jit
-def _total(T, Q, i, aa, ak, aW, kk, WW, kW, aw, Ww, crot, fhel, hc):
-    X = _contact(T, Q, aa[i], ak[i], aW[i], kk[i], WW[i], kW[i], aw[i], Ww[i], crot[i])
-    if -T > fhel[i]:
-        X += hc[i] * T * T
-    return X
+def _buckled(T, qa, qb, kk, qf, hc):
+    """Extra contact of buckled pipe [N/m]: max(0, hc T^2 - max(q, qf)) for T < 0, q^2 = qa + qb T + kk T^2."""
+    if T >= 0.0:
+        return 0.0
+    m = hc * T * T
+    if m <= qf:
+        return 0.0
+    qq = qa + qb * T + kk * T * T
+    q = math.sqrt(qq) if qq > 0.0 else 0.0
+    if q < qf:
+        q = qf
+    return m - q if m > q else 0.0
 
 
 @_jit
-def march(md, g, b, cax, crot, aa, ak, aW, kk, WW, kW, aw, Ww, fhel, hc, T_bit, Q_bit, T_out, Q_out, X_out):
+def _total(T, Q, i, aa, ak, aW, kk, WW, kW, aw, Ww, crot, qa, qb, qf, hc):
+    X = _contact(T, Q, aa[i], ak[i], aW[i], kk[i], WW[i], kW[i], aw[i], Ww[i], crot[i])
+    return X + _buckled(T, qa[i], qb[i], kk[i], qf[i], hc[i])
+
+
+@_jit
+def march(md, g, b, cax, crot, aa, ak, aW, kk, WW, kW, aw, Ww, qa, qb, qf, hc, T_bit, Q_bit, T_out, Q_out, X_out):
     """Integrate from the bit (last node) to the surface (node 0); fills T_out, Q_out, X_out.
 
     Returns -1, or the node index where the compression exceeded COMPRESSION_CAP_N (the
@@ -172,7 +186,7 @@ def march(md, g, b, cax, crot, aa, ak, aW, kk, WW, kW, aw, Ww, fhel, hc, T_bit, 
     T = T_bit
     Q = Q_bit
     i = n - 1
-    X = _total(T, Q, i, aa, ak, aW, kk, WW, kW, aw, Ww, crot, fhel, hc)
+    X = _total(T, Q, i, aa, ak, aW, kk, WW, kW, aw, Ww, crot, qa, qb, qf, hc)
     T_out[i] = T
     Q_out[i] = Q
     X_out[i] = X
@@ -183,7 +197,7 @@ def march(md, g, b, cax, crot, aa, ak, aW, kk, WW, kW, aw, Ww, fhel, hc, T_bit, 
         Tp = T - h * dT1
         Qp = Q - h * dQ1
         j = i - 1
-        Xp = _total(Tp, Qp, j, aa, ak, aW, kk, WW, kW, aw, Ww, crot, fhel, hc)
+        Xp = _total(Tp, Qp, j, aa, ak, aW, kk, WW, kW, aw, Ww, crot, qa, qb, qf, hc)
         dT2 = -g[j] + b[j] - cax[j] * Xp
         dQ2 = -crot[j] * Xp
         T = T - 0.5 * h * (dT1 + dT2)
@@ -194,7 +208,7 @@ def march(md, g, b, cax, crot, aa, ak, aW, kk, WW, kW, aw, Ww, fhel, hc, T_bit, 
                 Q_out[k] = Q_out[j + 1]
                 X_out[k] = X_out[j + 1]
             return j
-        X = _total(T, Q, j, aa, ak, aW, kk, WW, kW, aw, Ww, crot, fhel, hc)
+        X = _total(T, Q, j, aa, ak, aW, kk, WW, kW, aw, Ww, crot, qa, qb, qf, hc)
         T_out[j] = T
         Q_out[j] = Q
         X_out[j] = X
@@ -338,13 +352,13 @@ def bit_end(half, h, L, total, m, e):
 (N_TZ, N_KF, N_EE, N_EG, N_GG, N_EK, N_GK, N_EWP, N_GWP, N_KK, N_WPWP, N_KWP, N_EW, N_GW, N_WPW, N_SINC,
  N_ROWS) = range(17)
 # rows of the coefficient table filled by solve_string (one column per string node); the
-# march coefficients C_G .. C_HC are march()'s arguments; C_GAM .. C_YLD are the section
-# properties in the order of the section table's S_GAM .. S_YLD
-(C_MD, C_LO, C_HI, C_G, C_B, C_CAX, C_CROT, C_AA, C_AK, C_AW, C_KK, C_WW, C_KW, C_AWW, C_WWW, C_FHEL, C_HC,
- C_FSIN, C_FHELC, C_MU, C_SA, C_DEN, C_IDEN, C_GAM, C_R, C_EI, C_OD, C_ID, C_E, C_YLD, C_ROWS) = range(31)
+# march coefficients C_G .. C_HC are march()'s arguments (with C_QB, C_QF); C_GAM .. C_YLD are
+# the section properties in the order of the section table's S_GAM .. S_YLD
+(C_MD, C_LO, C_HI, C_G, C_B, C_CAX, C_CROT, C_AA, C_AK, C_AW, C_KK, C_WW, C_KW, C_AWW, C_WWW, C_QA, C_HC,
+ C_QB, C_QF, C_MU, C_SA, C_DEN, C_IDEN, C_GAM, C_R, C_EI, C_OD, C_ID, C_E, C_YLD, C_ROWS) = range(31)
 # columns of the section table (one row per section, from the bit up)
 S_LEN, S_GAM, S_R, S_EI, S_OD, S_ID, S_E, S_YLD, S_COLS = range(9)
-_N_PROPS_FAST = 3   # gamma, contact radius, EI: all a solve without profiles needs
+_N_PROPS_FAST = 4   # gamma, contact radius, EI, OD: all a solve without profiles needs
 _N_PROPS = 7
 
 
@@ -446,12 +460,12 @@ def solve_string(half, nodes, h, L, total, m, strg, fric, hole_d, a, omega, vreg
     ``strg`` (nsec, S_COLS) sections from the bit up (S_LEN of the top one unused), ``fric``
     (2, nint) friction interval tops [m] and mu, ``hole_d`` the hole diameter [m]; motion a
     [m/s], omega [rad/s], vreg2 = v_reg^2 [m2/s2]; ``stiff`` / ``buckling`` flags; ``full``
-    also fills the rows only profiles and checks need (C_FSIN, C_OD .. C_YLD); boundary loads
+    also fills the rows only profiles and checks need (C_ID .. C_YLD); boundary loads
     T_bit = -WOB [N], Q_bit = TOB [N m].  Fills coef (C_ROWS, m+2) and T_out, Q_out, X_out (m+2).
 
     The coefficients are those of core.coefficients (section values and mu cell-averaged as
     string.property_profile / FrictionProfile.cell_average, shares as Motion.shares, critical
-    loads as checks.buckling), with the geometry's dot products from AxisGrid.node_dots; each
+    contact as checks.buckling), with the geometry's dot products from AxisGrid.node_dots; each
     node is assembled just before the march reaches it, which lets the CPU overlap that work
     with the march's chain of dependent square roots.  The march is :func:`march`'s.
 
@@ -503,8 +517,8 @@ def solve_string(half, nodes, h, L, total, m, strg, fric, hole_d, a, omega, vreg
     jl = jh = ne - 1
     fl = fh = nf
     # values that change only with the section / friction interval, kept from node to node
-    p_gam = p_r = p_ei = p_mu = np.nan
-    ei = sa = cax = crot = clear = hc = kdp = vert_hel = vert_sin = 0.0
+    p_gam = p_r = p_ei = p_mu = p_od = np.nan
+    ei = sa = cax = crot = clear = hc = wpos = qf = 0.0
     T = T_bit
     Q = Q_bit
     X = 0.0
@@ -541,8 +555,9 @@ def solve_string(half, nodes, h, L, total, m, strg, fric, hole_d, a, omega, vreg
         gam = coef[C_GAM, j]
         rad = coef[C_R, j]
         ei_pipe = coef[C_EI, j]
-        if gam != p_gam or rad != p_r or ei_pipe != p_ei or mu != p_mu:
-            p_gam, p_r, p_ei, p_mu = gam, rad, ei_pipe, mu
+        od = coef[C_OD, j]
+        if gam != p_gam or rad != p_r or ei_pipe != p_ei or mu != p_mu or od != p_od:
+            p_gam, p_r, p_ei, p_mu, p_od = gam, rad, ei_pipe, mu, od
             ei = ei_pipe if stiff else 0.0
             wr = omega * rad  # friction shares of the slip velocity (Motion.shares)
             vv = math.sqrt(a * a + wr * wr + vreg2)
@@ -551,15 +566,13 @@ def solve_string(half, nodes, h, L, total, m, strg, fric, hole_d, a, omega, vreg
             sa = a / vv
             cax = mu * sa
             crot = mu * rad * (wr / vv)
-            clear = 0.5 * hole_d - rad  # buckling (checks.buckling): clearance of the contact radius
+            clear = 0.5 * (hole_d - od)  # buckling (checks.buckling): pipe-body clearance
             if clear < 1e-6:
                 clear = 1e-6
             hc = clear / (4.0 * ei_pipe)
             wpos = gam if gam > 0.0 else 0.0
-            cb = np.cbrt(ei_pipe * wpos ** 2)
-            vert_hel = WU_VERTICAL_HELICAL * cb
-            vert_sin = LUBINSKI_VERTICAL_SINUSOIDAL * cb
-            kdp = ei_pipe * wpos / clear
+            vert_sin = LUBINSKI_VERTICAL_SINUSOIDAL * np.cbrt(ei_pipe * wpos ** 2)
+            qf = hc * vert_sin * vert_sin
         if j < m:
             for k in range(N_ROWS):
                 g[k] = nodes[j, k]
@@ -582,11 +595,8 @@ def solve_string(half, nodes, h, L, total, m, strg, fric, hole_d, a, omega, vreg
             aW = WW = kW = aw = Ww = 0.0
         den = 1.0 - crot * crot * kk
         iden = 1.0 / den
-        dp = 2.0 * math.sqrt(kdp * g[N_SINC])
-        fhel = _SQRT2 * dp
-        if vert_hel > fhel:
-            fhel = vert_hel
-        fhel_k = fhel if buckling else np.inf
+        qa = wpos * wpos * g[N_EE]  # lateral load q^2 = qa + qb T + kk T^2 (checks.buckling)
+        qb = 2.0 * wpos * g[N_EK]
         hc_k = hc if buckling else 0.0
         coef[C_G, j] = g_j
         coef[C_B, j] = b_j
@@ -603,10 +613,9 @@ def solve_string(half, nodes, h, L, total, m, strg, fric, hole_d, a, omega, vreg
         coef[C_CROT, j] = crot
         coef[C_DEN, j] = den
         coef[C_IDEN, j] = iden
-        coef[C_FHELC, j] = fhel
-        if full:
-            coef[C_FSIN, j] = vert_sin if vert_sin > dp else dp
-        coef[C_FHEL, j] = fhel_k
+        coef[C_QA, j] = qa
+        coef[C_QB, j] = qb
+        coef[C_QF, j] = qf
         coef[C_HC, j] = hc_k
         cax_j = cax
         crot_j = crot
@@ -614,17 +623,15 @@ def solve_string(half, nodes, h, L, total, m, strg, fric, hole_d, a, omega, vreg
         if status >= 0:
             continue  # diverged: only the coefficients are still needed
         if j == n - 1:
-            X = _contact_inv(T, Q, aa, ak, aW, kk, WW, kW, aw, Ww, crot, den, iden)
-            if -T > fhel_k:
-                X += hc_k * T * T
+            X = _contact_inv(T, Q, aa, ak, aW, kk, WW, kW, aw, Ww, crot, den, iden) \
+                + _buckled(T, qa, qb, kk, qf, hc_k)
         else:
             dh = md - coef[C_MD, j + 1]  # < 0: MD(j) - MD(i)
             dT1 = -g_i + b_i - cax_i * X
             dQ1 = -crot_i * X
             Tp = T + dh * dT1
-            Xp = _contact_inv(Tp, Q + dh * dQ1, aa, ak, aW, kk, WW, kW, aw, Ww, crot, den, iden)
-            if -Tp > fhel_k:
-                Xp += hc_k * Tp * Tp
+            Xp = _contact_inv(Tp, Q + dh * dQ1, aa, ak, aW, kk, WW, kW, aw, Ww, crot, den, iden) \
+                + _buckled(Tp, qa, qb, kk, qf, hc_k)
             T = T + 0.5 * dh * (dT1 + (-g_j + b_j - cax_j * Xp))
             Q = Q + 0.5 * dh * (dQ1 - crot_j * Xp)
             if not (-T < COMPRESSION_CAP_N) or not (Q == Q):
@@ -634,9 +641,8 @@ def solve_string(half, nodes, h, L, total, m, strg, fric, hole_d, a, omega, vreg
                     X_out[k] = X_out[j + 1]
                 status = j
                 continue
-            X = _contact_inv(T, Q, aa, ak, aW, kk, WW, kW, aw, Ww, crot, den, iden)
-            if -T > fhel_k:
-                X += hc_k * T * T
+            X = _contact_inv(T, Q, aa, ak, aW, kk, WW, kW, aw, Ww, crot, den, iden) \
+                + _buckled(T, qa, qb, kk, qf, hc_k)
         T_out[j] = T
         Q_out[j] = Q
         X_out[j] = X

@@ -10,6 +10,9 @@ from ..units import G
 
 STEEL_DENSITY_kg_per_m3 = 7850.0
 STEEL_E_Pa = 2.1e11
+#: API range 2 drill-pipe joint [m] (30 ft): the default joint length of a section with tool joints
+#: (API RP 7G's Lubinski example uses L = 180 in, half of a 30 ft joint)
+RANGE2_JOINT_LENGTH_m = 9.144
 
 
 @dataclass(frozen=True)
@@ -21,6 +24,13 @@ class Section:
     weight in air is ``density_kg_per_m3 * g * A``.  Buoyancy (open-ended pipe, same mud
     inside and out) multiplies the weight in air by ``1 - rho_mud / density``.
     ``length_m`` may be None only for the top section, which runs to the surface.
+
+    Tool joints: ``tool_joint_od_m`` is the contact radius for friction (buckling uses the pipe
+    body OD); ``joint_length_m`` the distance between tool joints (default API range 2, 9.144 m,
+    when a tool joint is given; it sets Lubinski's bending-stress magnification);
+    ``tool_joint_makeup_torque_Nm`` the connection's make-up torque, which caps the torque the
+    string may carry (None = unknown: the torque limit is then the tube's torsional yield alone,
+    and the checks say so).
     """
 
     name: str
@@ -33,6 +43,8 @@ class Section:
     youngs_modulus_Pa: float = STEEL_E_Pa
     yield_strength_Pa: float | None = None
     tool_joint_od_m: float | None = None
+    tool_joint_makeup_torque_Nm: float | None = None
+    joint_length_m: float | None = None
 
     def __post_init__(self):
         w = f"section '{self.name}'"
@@ -57,6 +69,10 @@ class Section:
             tj = check_positive(w, "tool_joint_od_m", self.tool_joint_od_m)
             if tj < od:
                 raise InputError(w, "tool_joint_od_m", tj, f"expected >= od_m = {od}")
+        if self.tool_joint_makeup_torque_Nm is not None:
+            check_positive(w, "tool_joint_makeup_torque_Nm", self.tool_joint_makeup_torque_Nm)
+        if self.joint_length_m is not None:
+            check_positive(w, "joint_length_m", self.joint_length_m)
 
     @property
     def area_m2(self) -> float:
@@ -77,6 +93,13 @@ class Section:
     def contact_radius_m(self) -> float:
         """Radius at which friction acts (tool-joint OD/2 if given, else OD/2) [m]."""
         return 0.5 * (self.tool_joint_od_m or self.od_m)
+
+    @property
+    def half_joint_length_m(self) -> float:
+        """Half the distance between tool joints [m] (Lubinski's L); 0 for pipe without tool joints."""
+        if self.joint_length_m is not None:
+            return 0.5 * float(self.joint_length_m)
+        return 0.5 * RANGE2_JOINT_LENGTH_m if self.tool_joint_od_m is not None else 0.0
 
     def weight_in_air_N_per_m(self) -> float:
         """Weight per length in air [N/m]."""

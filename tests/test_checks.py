@@ -366,3 +366,182 @@ def test_strength_finite(od, frac, ym, f, t, kappa):
         assert np.isfinite(v)
     assert 0.0 <= q <= torsional_yield_Nm(od, idm, ym) * (1 + 1e-12)
     assert 0.0 < sf <= SAFETY_FACTOR_CAP
+
+
+# ---------------------------------------------------------------------------------- issue 14: curved holes
+from torquedrag.checks import (  # noqa: E402
+    buckled_extra_contact_N_per_m,
+    lateral_load_N_per_m,
+    local_buckling_mode,
+    lubinski_magnification,
+    torque_limit_Nm,
+)
+
+# The review's example: 5 in 19.5 lb/ft DP (OD 0.127, ID 0.1086 m, E 2.1e11 Pa), 327.5 N/m in
+# air in 1200 kg/m3 mud, 8 1/2 in hole, 20 deg inclination, 6 deg/30 m.
+EI5 = 2.1e11 * math.pi / 64 * (0.127**4 - 0.1086**4)       # = 1.247796e6 N m2
+W5 = 327.5 * (1 - 1200 / 7850)                               # = 277.436 N/m
+R_BODY = (0.2159 - 0.127) / 2                                # 0.04445 m
+R_TJ = (0.2159 - 0.1683) / 2                                 # 0.0238 m
+INC20 = math.radians(20.0)
+K6 = math.radians(6.0) / 30.0                                # 3.4907e-3 1/m
+
+
+def _planar(ei, w, r, inc, k, sign, c=1.0):
+    """Hand formula: P^2 = c^2 4 EI (w sin a + sign P k) / r -> (2 c^2 EI k / r)(sqrt(1 + ...) + sign)."""
+    a = c * c * 4.0 * ei / r
+    ws = w * math.sin(inc)
+    return 0.5 * a * k * (math.sqrt(1.0 + 4.0 * ws / (a * k * k)) + sign)
+
+
+def test_curved_hole_critical_loads_of_the_review_example():
+    # Build: (2 EI k / r)(1 + sqrt(1 + r w sin a / (EI k^2))) with the pipe-body r:
+    # 2 EI k / r = 2 * 1.247796e6 * 3.4907e-3 / 0.04445 = 195.98 kN;
+    # r w sin a / (EI k^2) = 0.04445 * 94.889 / (1.247796e6 * 1.21847e-5) = 0.27741 -> x 2.13023 = 417.48 kN
+    build = float(sinusoidal_critical_force_N(INC20, EI5, W5, R_BODY, curvature_1_per_m=K6, build_1_per_m=K6))
+    assert build == pytest.approx(_planar(EI5, W5, R_BODY, INC20, K6, +1), rel=1e-12)
+    assert build == pytest.approx(417.48e3, rel=1e-4)
+    # with the tool-joint clearance (as the review computed it) the build load is ~760 kN
+    tj = float(sinusoidal_critical_force_N(INC20, EI5, W5, R_TJ, curvature_1_per_m=K6, build_1_per_m=K6))
+    assert tj == pytest.approx(758.28e3, rel=1e-4)
+    # Drop: sqrt(...) - 1: 195.98 kN * 0.13023 = 25.52 kN, far below the straight-hole 103.2 kN
+    drop = float(sinusoidal_critical_force_N(INC20, EI5, W5, R_BODY, curvature_1_per_m=K6, build_1_per_m=-K6))
+    assert drop == pytest.approx(_planar(EI5, W5, R_BODY, INC20, K6, -1), rel=1e-12)
+    assert drop == pytest.approx(25.52e3, rel=1e-3)
+    straight = float(sinusoidal_critical_force_N(INC20, EI5, W5, R_BODY))
+    assert straight == pytest.approx(2 * math.sqrt(EI5 * W5 * math.sin(INC20) / R_BODY), rel=1e-14)
+    assert straight == pytest.approx(103.22e3, rel=1e-4)
+    assert drop < straight < build
+    # Helical: the same with c = sqrt 2 (A doubled): build 810.2 kN
+    hel = float(helical_critical_force_N(INC20, EI5, W5, R_BODY, curvature_1_per_m=K6, build_1_per_m=K6))
+    assert hel == pytest.approx(_planar(EI5, W5, R_BODY, INC20, K6, +1, c=math.sqrt(2)), rel=1e-12)
+
+
+def test_curved_hole_turn_is_the_biquadratic_root():
+    # Pure turn (curvature horizontal, build 0): q^2 = (w s)^2 + (P k)^2, so P^4 = A^2 ((w s)^2 + P^2 k^2),
+    # P^2 = (A^2 k^2 + sqrt(A^4 k^4 + 4 A^2 (w s)^2)) / 2 with A = 4 EI / r.
+    a = 4 * EI5 / R_BODY
+    ws = W5 * math.sin(INC20)
+    p2 = 0.5 * (a * a * K6 * K6 + math.sqrt(a**4 * K6**4 + 4 * a * a * ws * ws))
+    got = float(sinusoidal_critical_force_N(INC20, EI5, W5, R_BODY, curvature_1_per_m=K6, build_1_per_m=0.0))
+    assert got == pytest.approx(math.sqrt(p2), rel=1e-12)
+    # 3D: between the drop and build values, increasing with the build component
+    kbs = np.linspace(-K6, K6, 41)
+    f = sinusoidal_critical_force_N(INC20, EI5, W5, R_BODY, curvature_1_per_m=K6, build_1_per_m=kbs)
+    assert (np.diff(f) > 0).all()
+    assert f[0] == pytest.approx(_planar(EI5, W5, R_BODY, INC20, K6, -1), rel=1e-12)
+    # and tends to the straight hole as the curvature vanishes (Wu & Juvkam-Wold's limit)
+    small = sinusoidal_critical_force_N(INC20, EI5, W5, R_BODY, curvature_1_per_m=1e-9, build_1_per_m=0.5e-9)
+    assert small == pytest.approx(2 * math.sqrt(EI5 * ws / R_BODY), rel=1e-5)
+
+
+def test_curvature_inputs_are_checked():
+    with pytest.raises(InputError, match="build_1_per_m"):
+        sinusoidal_critical_force_N(INC20, EI5, W5, R_BODY, curvature_1_per_m=1e-3, build_1_per_m=2e-3)
+    with pytest.raises(InputError, match="curvature_1_per_m"):
+        helical_critical_force_N(INC20, EI5, W5, R_BODY, curvature_1_per_m=-1e-3)
+
+
+def test_lateral_load_build_drop_turn_by_hand():
+    ws = W5 * math.sin(INC20)  # 94.889 N/m
+    P = 200e3
+    # compression in a build adds P k (= 698.1 N/m) to the weight, in a drop subtracts it
+    assert lateral_load_N_per_m(-P, INC20, W5, K6, K6) == pytest.approx(ws + P * K6, rel=1e-13)
+    assert lateral_load_N_per_m(-P, INC20, W5, K6, -K6) == pytest.approx(P * K6 - ws, rel=1e-13)
+    assert lateral_load_N_per_m(-P, INC20, W5, K6, 0.0) == pytest.approx(math.hypot(ws, P * K6), rel=1e-13)
+    # tension in a build pulls to the high side (opposes weight): the soft-string sign
+    assert lateral_load_N_per_m(+P, INC20, W5, K6, K6) == pytest.approx(P * K6 - ws, rel=1e-13)
+
+
+def test_drop_window_local_mode():
+    # Planar drop, pipe body: f(P) = P^2 - A |w s - P k|, A = 4 EI / r.
+    # Roots: low side P1 = (A k / 2)(sqrt(1 + 4 w s/(A k^2)) - 1) = 25.52 kN; high side
+    # P = (A k / 2)(1 -+ sqrt(1 - 4 w s/(A k^2))) = 195.98 kN (1 -+ 0.85005) = 29.39 kN and 362.57 kN:
+    # buckled in (P1, 29.39 kN),
+    # held on the high side (stable) up to 362.57 kN, buckled above.
+    a = 4 * EI5 / R_BODY
+    ws = W5 * math.sin(INC20)
+    hk = 0.5 * a * K6
+    d = math.sqrt(1 - 4 * ws / (a * K6 * K6))
+    p2, p3 = hk * (1 - d), hk * (1 + d)
+    assert p2 == pytest.approx(29.39e3, rel=1e-3) and p3 == pytest.approx(362.57e3, rel=1e-4)
+    kw = dict(curvature_1_per_m=K6, build_1_per_m=-K6)
+    # at 26 kN q = 94.89 - 90.76 = 4.13 N/m: P^2 = 6.76e8 > A q = 4.64e8 (sinusoidal) < 2 A q = 9.27e8;
+    # at 27 kN q = 0.64 N/m: nothing holds the pipe, helical (above the vertical 5.55 (EI w^2)^(1/3) = 25.4 kN)
+    for P, expect in ((20e3, 0), (26e3, 1), (27e3, 2), (0.5 * (p2 + p3), 0), (1.01 * p3, 1), (3 * p3, 2)):
+        assert int(local_buckling_mode(-P, INC20, EI5, W5, R_BODY, **kw)) == expect, P
+    # outside drops the local mode is the threshold mode
+    fs = sinusoidal_critical_force_N(INC20, EI5, W5, R_BODY, curvature_1_per_m=K6, build_1_per_m=K6)
+    fh = helical_critical_force_N(INC20, EI5, W5, R_BODY, curvature_1_per_m=K6, build_1_per_m=K6)
+    F = -np.linspace(0, 1.5e6, 301)
+    np.testing.assert_array_equal(
+        local_buckling_mode(F, INC20, EI5, W5, R_BODY, curvature_1_per_m=K6, build_1_per_m=K6),
+        buckling_mode(F, fs, fh))
+
+
+def test_buckled_extra_contact_is_continuous_and_mitchell_beyond():
+    # Straight horizontal hole: q = w.  F_sin = 2 sqrt(EI w / r): r F_sin^2/(4 EI) = w exactly,
+    # so the extra contact starts from 0 there; at Chen's F_hel = sqrt 2 F_sin it is w (total
+    # contact 2 w = Mitchell's r F_hel^2/(4 EI)); beyond, total = r F^2/(4 EI).
+    hc = R_BODY / (4 * EI5)
+    fsin = 2 * math.sqrt(EI5 * W5 / R_BODY)
+    q = W5
+    ext = lambda P: float(buckled_extra_contact_N_per_m(-P, EI5, R_BODY, q, W5))
+    assert ext(0.999 * fsin) == 0.0
+    assert ext(fsin) == pytest.approx(0.0, abs=1e-9)
+    assert ext(1.001 * fsin) == pytest.approx(hc * (1.001 * fsin) ** 2 - W5, rel=1e-12)
+    assert ext(1.001 * fsin) < 0.003 * W5  # continuous: ~2e-3 w just above F_sin
+    assert ext(math.sqrt(2) * fsin) == pytest.approx(W5, rel=1e-12)
+    assert ext(600e3) + q == pytest.approx(float(helical_contact_force_N_per_m(-600e3, EI5, R_BODY)), rel=1e-12)
+    assert float(buckled_extra_contact_N_per_m(+600e3, EI5, R_BODY, q, W5)) == 0.0
+    # vertical hole (q = 0): starts at Lubinski's 1.94 (EI w^2)^(1/3) = 13.6 kN
+    fv = 1.94 * (EI5 * W5**2) ** (1 / 3)
+    assert float(buckled_extra_contact_N_per_m(-0.99 * fv, EI5, R_BODY, 0.0, W5)) == 0.0
+    assert float(buckled_extra_contact_N_per_m(-2 * fv, EI5, R_BODY, 0.0, W5)) == pytest.approx(3 * hc * fv**2,
+                                                                                                rel=1e-12)
+
+
+def test_pipe_body_clearance_effect_by_hand():
+    # The review's figures: tool-joint r (0.0238 m) against pipe-body r (0.04445 m) raises
+    # F_sin by sqrt(0.04445 / 0.0238) = 1.367 (+37 %) and cuts r F^2/(4 EI) at a given F by
+    # 0.0238 / 0.04445 = 0.535 (-46 %).
+    ratio = sinusoidal_critical_force_N(INC20, EI5, W5, R_TJ) / sinusoidal_critical_force_N(INC20, EI5, W5, R_BODY)
+    assert ratio == pytest.approx(math.sqrt(R_BODY / R_TJ), rel=1e-12)
+    assert ratio == pytest.approx(1.367, abs=1e-3)
+    cut = helical_contact_force_N_per_m(-3e5, EI5, R_TJ) / helical_contact_force_N_per_m(-3e5, EI5, R_BODY)
+    assert cut == pytest.approx(0.0238 / 0.04445, rel=1e-12)
+
+
+# ---------------------------------------------------------------------------------- issue 14: tool joints
+def test_lubinski_magnification_by_hand():
+    # API RP 7G App. A / Lubinski 1961: K = sqrt(T / EI), L = 180 in = 4.572 m (range 2).
+    # T = 1000 kN: K = sqrt(1e6 / 1.247796e6) = 0.895222 1/m, K L = 4.09296, tanh = 0.999448,
+    # factor = 4.0952 (the review's "x4 at 1000 kN").
+    kl = 4.572 * math.sqrt(1e6 / EI5)
+    assert kl == pytest.approx(4.09296, rel=1e-5)
+    m = float(lubinski_magnification(1e6, EI5, 4.572))
+    assert m == pytest.approx(kl / math.tanh(kl), rel=1e-14)
+    assert m == pytest.approx(4.0952, rel=1e-4)
+    # 100 kN: K L = 4.572 * 0.283092 = 1.29430, tanh = 12.311 / 14.311 = 0.86025 -> 1.50456
+    assert float(lubinski_magnification(1e5, EI5, 4.572)) == pytest.approx(1.50456, rel=2e-5)
+    # no magnification in compression, at zero tension, without tool joints; smooth near 0
+    np.testing.assert_array_equal(lubinski_magnification([-5e5, 0.0], EI5, 4.572), [1.0, 1.0])
+    assert float(lubinski_magnification(1e6, EI5, 0.0)) == 1.0
+    t = np.array([0.99e-4, 1.01e-4]) ** 2 * EI5 / 4.572**2  # K L just below / above the series switch
+    m2 = lubinski_magnification(t, EI5, 4.572)
+    assert m2[1] - m2[0] == pytest.approx((1.01e-8 * 1.01 - 0.99e-8 * 0.99) / 3, rel=1e-3)
+    # in von Mises the bending stress is multiplied: F = 1000 kN, kappa 6 deg/30 m
+    s_plain = axial_stress_worst_fibre_Pa(1e6, K6, 0.127, 0.1086, 2.1e11)
+    s_mag = axial_stress_worst_fibre_Pa(1e6, K6, 0.127, 0.1086, 2.1e11, bending_magnification=m)
+    sb = 2.1e11 * K6 * 0.127 / 2  # 46.55 MPa
+    assert s_mag - s_plain == pytest.approx((m - 1) * sb, rel=1e-12)
+
+
+def test_torque_limit_is_the_lower_of_tube_and_make_up():
+    lim, by = torque_limit_Nm([100e3, 100e3, 100e3], [51e3, np.inf, 150e3])
+    np.testing.assert_array_equal(lim, [51e3, 100e3, 100e3])
+    np.testing.assert_array_equal(by, [True, False, False])
+    lim, by = torque_limit_Nm(100e3, np.nan)
+    assert float(lim) == 100e3 and not bool(by)
+    with pytest.raises(InputError, match="makeup_torque_Nm"):
+        torque_limit_Nm(100e3, 0.0)

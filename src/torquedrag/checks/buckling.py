@@ -299,7 +299,7 @@ def local_buckling_mode(axial_force_N, inc_rad, ei_Nm2, w_N_per_m, clearance_m, 
     f = _checked(where, "axial_force_N", axial_force_N)
     inc, ei, w, r, ws, kb, kt2 = _bend_inputs(where, inc_rad, ei_Nm2, w_N_per_m, clearance_m,
                                               curvature_1_per_m, build_1_per_m)
-    f = np.broadcast_to(f, inc.shape)
+    f, ei, w, r, ws, kb, kt2 = np.broadcast_arrays(f, ei, w, r, ws, kb, kt2)
     c = float(_checked(where, "ratio", ratio, low=1.0))
     p = -f
     u = ws + p * kb

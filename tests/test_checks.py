@@ -545,3 +545,57 @@ def test_torque_limit_is_the_lower_of_tube_and_make_up():
     assert float(lim) == 100e3 and not bool(by)
     with pytest.raises(InputError, match="makeup_torque_Nm"):
         torque_limit_Nm(100e3, 0.0)
+
+
+def _horizontal_with(tmp_path, extra_keys: str):
+    """scenarios/horizontal/buckling.toml with extra keys in its string section."""
+    from conftest import ROOT
+    src = (ROOT / "scenarios" / "horizontal" / "buckling.toml").read_text()
+    src = src.replace('file = "survey.csv"', f'file = "{(ROOT / "scenarios" / "horizontal" / "survey.csv").as_posix()}"')
+    src = src.replace("yield_strength_Pa = 9.31e8", "yield_strength_Pa = 9.31e8\n" + extra_keys)
+    p = tmp_path / "h.toml"
+    p.write_text(src)
+    return p
+
+
+def test_make_up_torque_governs_the_torque_limit_and_the_report_says_so(tmp_path):
+    import torquedrag as td
+    # 5 in 19.5 lb/ft, Y = 931 MPa: tube torsional yield (Y/sqrt 3) J/(OD/2) = 100.6 kN m (RP 7G: 74.1 klbf ft);
+    # a 40 kN m make-up torque is lower and governs; at 400 kN WOB the surface torque (> 80 kN m)
+    # exceeds it: rotation is limited by the connections.
+    sc = td.load_scenario(_horizontal_with(tmp_path, "tool_joint_makeup_torque_Nm = 40000.0"))
+    r = td.solve(sc, operation="drill", weight_on_bit_N=400e3)
+    ch = r.checks
+    assert ch.torque_limit_governed_by == "tool-joint make-up torque"
+    assert ch.torque_limit_Nm == pytest.approx(40e3)
+    assert r.surface_torque_Nm > 40e3
+    assert r.lock_up and "tool-joint make-up torque" in r.lock_up_reason
+    assert r.profiles.extra["torque_limit_by_tool_joint"].all()
+    assert not any("make-up torque unknown" in n for n in ch.notes)
+    summ = ch.summary()
+    assert summ["torque_limit_governed_by"] == "tool-joint make-up torque"
+    # without the key the limit is the tube's, and the report flags the unknown make-up torque
+    sc2 = td.load_scenario(_horizontal_with(tmp_path, ""))
+    r2 = td.solve(sc2, operation="drill", weight_on_bit_N=50e3)
+    assert r2.checks.torque_limit_governed_by == "tube torsional yield"
+    tube = 9.31e8 / math.sqrt(3) * math.pi / 32 * (0.127**4 - 0.1086**4) / (0.127 / 2)
+    assert tube == pytest.approx(100.6e3, rel=1e-3)
+    assert r2.checks.torque_limit_Nm <= tube and r2.checks.torque_limit_Nm > 0.95 * tube  # combined, low tension
+    assert any("make-up torque unknown" in n and "5 in 19.5" in n for n in r2.checks.notes)
+
+
+def test_lubinski_factor_enters_the_safety_factor_profile(tmp_path):
+    import torquedrag as td
+    sc = td.load_scenario(_horizontal_with(tmp_path, "joint_length_m = 13.7"))  # range 3, L = 6.85 m
+    r = td.solve(sc, operation="trip_out")
+    ex, p = r.profiles.extra, r.profiles
+    F = p.axial_force_N
+    ei = 2.1e11 * math.pi / 64 * (0.127**4 - 0.1086**4)
+    kl = 6.85 * np.sqrt(np.maximum(F, 0.0) / ei)
+    expect = np.where(kl > 1e-4, kl / np.tanh(np.maximum(kl, 1e-300)), 1.0)
+    np.testing.assert_allclose(ex["bending_magnification"], expect, rtol=1e-9)
+    assert ex["bending_magnification"][0] > 3.0  # > 1 MN at surface while pulling out
+    i = int(np.argmax(p.curvature_1_per_m))
+    vm = von_mises_Pa(F[i], p.torque_Nm[i], p.curvature_1_per_m[i], 0.127, 0.1086, 2.1e11,
+                      bending_magnification=expect[i])
+    assert ex["von_mises_Pa"][i] == pytest.approx(float(vm), rel=1e-12)

@@ -464,7 +464,7 @@ def solve_string(half, nodes, h, L, total, m, strg, fric, hole_d, a, omega, vreg
     T_bit = -WOB [N], Q_bit = TOB [N m].  Fills coef (C_ROWS, m+2) and T_out, Q_out, X_out (m+2).
 
     The coefficients are those of core.coefficients (section values and mu cell-averaged as
-    string.property_profile / FrictionProfile.cell_average, shares as Motion.shares, critical
+    string.property_profile / FrictionProfile.cell_average, shares as Motion.shares, buckled
     contact as checks.buckling), with the geometry's dot products from AxisGrid.node_dots; each
     node is assembled just before the march reaches it, which lets the CPU overlap that work
     with the march's chain of dependent square roots.  The march is :func:`march`'s.

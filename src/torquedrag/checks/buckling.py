@@ -153,9 +153,11 @@ def _critical(a, ws, kb, kt2):
 
     a = c^2 4 E I / r.  As |ws - P k| <= q <= ws + P k (k^2 = kb^2 + kt2) the root lies between
     the planar drop root ``lo`` and the planar build root ``hi``, which are exact when kt2 = 0.
-    Otherwise (turn components) the first sign change is found on a 48-point geometric scan of
-    [lo, hi] (a drop can have three roots: a window of buckling, then the pipe held on the high
-    side) and refined by bisection to ~1e-15 relative.  Vectorised.
+    With a turn component: where kb >= 0 the quartic P^4 = a^2 q^2 has one positive root
+    (Descartes' rule of signs) and a safeguarded Newton iteration in [lo, hi] finds it; where
+    kb < 0 (a drop can have three roots: a window of buckling, then the pipe held on the high
+    side) the first sign change is found on a 48-point geometric scan of [lo, hi] and refined by
+    bisection.  ~1e-14 relative.  Vectorised.
     """
     a, ws, kb, kt2 = (np.array(v, dtype=float) for v in np.broadcast_arrays(a, ws, kb, kt2))
     k = np.sqrt(kb * kb + kt2)
@@ -165,17 +167,37 @@ def _critical(a, ws, kb, kt2):
     den = ak + disc
     lo = np.where(den > 0.0, 2.0 * a * ws / np.where(den > 0.0, den, 1.0), 0.0)  # P^2 = a (ws - P k)
     out = np.where(kb >= 0.0, hi, lo)                          # planar (kt2 = 0) build / drop: exact
-    turn = (kt2 > 1e-24 * np.maximum(k * k, 1e-300)) & (ws > 0.0) & (hi > lo)
-    if turn.any():
-        A, W, B, T2, L, H = (v[turn] for v in (a, ws, kb, kt2, lo, hi))
+    # a turn share below 1e-12 of the curvature changes the root by < 1e-12 relative: planar
+    turn = (kt2 > 1e-12 * k * k) & (ws > 0.0) & (hi > lo)
 
-        def f(p):
+    def f(p, A, W, B, T2):
+        u = W + p * B
+        return p * p - A * np.sqrt(u * u + p * p * T2)
+
+    one = turn & (kb >= 0.0)
+    if one.any():  # unique root: safeguarded Newton from hi (f(hi) >= 0) inside [lo, hi]
+        A, W, B, T2, L, H = (v[one] for v in (a, ws, kb, kt2, lo, hi))
+        p = H.copy()
+        for _ in range(60):
             u = W + p * B
-            return p * p - A * np.sqrt(u * u + p * p * T2)
-
+            q = np.sqrt(u * u + p * p * T2)
+            fp = p * p - A * q
+            H = np.where(fp > 0.0, p, H)
+            L = np.where(fp <= 0.0, p, L)
+            df = 2.0 * p - A * (u * B + p * T2) / np.maximum(q, 1e-300)
+            nxt = p - fp / np.where(df > 0.0, df, np.inf)
+            nxt = np.where((nxt > L) & (nxt < H), nxt, 0.5 * (L + H))
+            done = np.abs(nxt - p) <= 1e-14 * p
+            p = nxt
+            if done.all():
+                break
+        out[one] = p
+    multi = turn & (kb < 0.0)
+    if multi.any():
+        A, W, B, T2, L, H = (v[multi] for v in (a, ws, kb, kt2, lo, hi))
         grid = L * (H / L) ** np.linspace(0.0, 1.0, 48)[:, None]
         grid[-1] = H
-        pos = f(grid) > 0.0
+        pos = f(grid, A, W, B, T2) > 0.0
         pos[-1] = True                                         # f(hi) >= 0 (rounding aside)
         j = np.argmax(pos, axis=0)
         cols = np.arange(len(W))
@@ -183,10 +205,10 @@ def _critical(a, ws, kb, kt2):
         right = grid[j, cols]
         for _ in range(52):
             mid = 0.5 * (left + right)
-            up = f(mid) > 0.0
+            up = f(mid, A, W, B, T2) > 0.0
             right = np.where(up, mid, right)
             left = np.where(up, left, mid)
-        out[turn] = 0.5 * (left + right)
+        out[multi] = 0.5 * (left + right)
     return np.where(ws > 0.0, out, hi)  # ws = 0: q = P k, the root is a k (= hi); 0 if k = 0 too
 
 

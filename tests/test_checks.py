@@ -599,3 +599,24 @@ def test_lubinski_factor_enters_the_safety_factor_profile(tmp_path):
     vm = von_mises_Pa(F[i], p.torque_Nm[i], p.curvature_1_per_m[i], 0.127, 0.1086, 2.1e11,
                       bending_magnification=expect[i])
     assert ex["von_mises_Pa"][i] == pytest.approx(float(vm), rel=1e-12)
+
+
+@settings(max_examples=300, deadline=None)
+@given(inc=inc_st, ei=ei_st, w=st.one_of(st.just(0.0), st.floats(1e-3, 1e4)), r=r_st, f=finite_force,
+       k=st.one_of(st.just(0.0), st.floats(1e-8, 0.05)), share=st.floats(-1.0, 1.0))
+def test_curved_buckling_finite_ordered_and_consistent(inc, ei, w, r, f, k, share):
+    geo = dict(curvature_1_per_m=k, build_1_per_m=share * k)
+    fs = float(sinusoidal_critical_force_N(inc, ei, w, r, **geo))
+    fh = float(helical_critical_force_N(inc, ei, w, r, **geo))
+    assert np.isfinite(fs) and np.isfinite(fh) and 0.0 <= fs <= fh * (1 + 1e-12)
+    # the onset root: just below it the criterion is not met, at it q(P) = r P^2 / (4 EI) (or the vertical floor)
+    q = float(lateral_load_N_per_m(-fs, inc, w, k, share * k))
+    vert = 1.94 * np.cbrt(ei * w * w)
+    if fs > vert * (1 + 1e-9) and fs > 0:
+        assert r * fs * fs / (4 * ei) == pytest.approx(q, rel=1e-7, abs=1e-9 * (w + fs * k + 1e-300))
+        assert int(local_buckling_mode(-fs * (1 - 1e-6), inc, ei, w, r, **geo)) == 0
+    mode = int(local_buckling_mode(f, inc, ei, w, r, **geo))
+    ex = float(buckled_extra_contact_N_per_m(f, ei, r, float(lateral_load_N_per_m(f, inc, w, k, share * k)), w))
+    assert mode in (0, 1, 2) and np.isfinite(ex) and ex >= 0.0
+    if ex > 0.0:
+        assert mode >= 1  # extra contact only where the (local) sinusoidal criterion holds

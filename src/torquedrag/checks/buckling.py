@@ -100,7 +100,7 @@ WU_HELICAL_RATIO = float(2.0 * np.sqrt(2.0) - 1.0)
 
 
 class BucklingMode(IntEnum):
-    """Values returned by :func:`buckling_mode`."""
+    """Values returned by :func:`buckling_mode` and :func:`local_buckling_mode`."""
 
     NONE = 0
     SINUSOIDAL = 1

@@ -574,6 +574,10 @@ def test_make_up_torque_governs_the_torque_limit_and_the_report_says_so(tmp_path
     assert not any("make-up torque unknown" in n for n in ch.notes)
     summ = ch.summary()
     assert summ["torque_limit_governed_by"] == "tool-joint make-up torque"
+    # the key takes the scenario's torque units: 30 kft lbf = 30e3 * 1.3558179 N m = 40.675 kN m
+    sc_us = td.load_scenario(_horizontal_with(tmp_path, "tool_joint_makeup_torque_kft_lbf = 30.0\njoint_length_ft = 45.0"))
+    assert sc_us.string.sections[0].tool_joint_makeup_torque_Nm == pytest.approx(40.6745e3, rel=1e-5)
+    assert sc_us.string.sections[0].half_joint_length_m == pytest.approx(0.5 * 45 * 0.3048, rel=1e-12)
     # without the key the limit is the tube's, and the report flags the unknown make-up torque
     sc2 = td.load_scenario(_horizontal_with(tmp_path, ""))
     r2 = td.solve(sc2, operation="drill", weight_on_bit_N=50e3)

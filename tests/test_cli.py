@@ -141,25 +141,27 @@ HORIZONTAL = str(ROOT / "scenarios" / "horizontal" / "buckling.toml")
 def test_slide_drilling_drill_with_rpm_0(capsys):
     # Slide drilling with a motor: the string does not rotate, so all wall friction is axial
     # (Eq. 20 with omega = 0): the hookload at the same WOB is lower than rotating (the drag
-    # holds the string up) and, without TOB, the surface torque is exactly zero.
-    code, out, err = run(capsys, "solve", HORIZONTAL, "--operation", "drill", "--rpm", "0", "--wob", "50000", "--json")
+    # holds the string up) and, without TOB, the surface torque is exactly zero.  40 kN: at
+    # 50 kN the buckled vertical part's drag (Mitchell's contact, pipe-body clearance) locks the
+    # slide up (the surface would have to push) -- the reason rotation is used in long laterals.
+    code, out, err = run(capsys, "solve", HORIZONTAL, "--operation", "drill", "--rpm", "0", "--wob", "40000", "--json")
     assert code == 0, err
     slide = json.loads(out)
-    rot = json.loads(run(capsys, "solve", HORIZONTAL, "--operation", "drill", "--wob", "50000", "--json")[1])
+    rot = json.loads(run(capsys, "solve", HORIZONTAL, "--operation", "drill", "--wob", "40000", "--json")[1])
     assert slide["operation"] == "slide" and slide["rpm"] == 0.0
     assert np.isfinite(slide["hookload_N"]) and not slide["lock_up"]
-    assert slide["hookload_N"] < rot["hookload_N"] - 1e5  # 388.6 vs 712.4 kN
+    assert slide["hookload_N"] < rot["hookload_N"] - 1e5  # 387.1 vs 722.4 kN
     assert slide["surface_torque_Nm"] == 0.0
     assert slide["axial_velocity_m_per_s"] == pytest.approx(-20.0 / 3600.0)  # default ROP 20 m/h
     # the same as --operation slide; ROP from --rop (m/h, or with a unit)
-    same = json.loads(run(capsys, "solve", HORIZONTAL, "--operation", "slide", "--wob", "50000", "--json")[1])
+    same = json.loads(run(capsys, "solve", HORIZONTAL, "--operation", "slide", "--wob", "40000", "--json")[1])
     assert same["hookload_N"] == slide["hookload_N"]
-    ft = json.loads(run(capsys, "solve", HORIZONTAL, "--operation", "slide", "--wob", "50000", "--rop", "100ft/h",
+    ft = json.loads(run(capsys, "solve", HORIZONTAL, "--operation", "slide", "--wob", "40000", "--rop", "100ft/h",
                         "--json")[1])
     assert ft["axial_velocity_m_per_s"] == pytest.approx(-100 * 0.3048 / 3600, rel=1e-12)
     # TOB in a slide is the motor's reactive torque: no rotation, no torsional friction, so the
     # non-rotating string carries it unchanged to the surface
-    tob = json.loads(run(capsys, "solve", HORIZONTAL, "--operation", "slide", "--wob", "50000", "--tob", "6000",
+    tob = json.loads(run(capsys, "solve", HORIZONTAL, "--operation", "slide", "--wob", "40000", "--tob", "6000",
                          "--json")[1])
     assert tob["surface_torque_Nm"] == pytest.approx(6000.0, rel=1e-12)
 

@@ -184,9 +184,12 @@ def _check_lines(c, f: _Fmt) -> list[str]:
         warn = "   PIPE YIELDS (< 1)" if c.min_safety_factor < 1.0 else ""
         out.append(f"min safety factor  {c.min_safety_factor:10.2f}   (von Mises, at "
                    f"{c.min_safety_factor_md_m / f.len_f:.0f} ft MD){warn}")
+    if getattr(c, "torque_limit_Nm", None) is not None:
+        out.append(f"torque limit       {f.torque(c.torque_limit_Nm, nd=2)} (at {c.torque_limit_md_m / f.len_f:.0f} ft MD, "
+                   f"least margin; set by the {c.torque_limit_governed_by})")
     if c.max_overpull_N is not None:
         out.append(f"max overpull       {f.force(c.max_overpull_N, nd=1)}")
-    redrawn = ("lock-up", "sinusoidal buckled", "helical buckled", "min safety factor", "max overpull")
+    redrawn = ("lock-up", "sinusoidal buckled", "helical buckled", "min safety factor", "torque limit", "max overpull")
     out += [ln for ln in c.table_lines() if not ln.startswith(redrawn)]
     return out
 

@@ -366,3 +366,261 @@ def test_strength_finite(od, frac, ym, f, t, kappa):
         assert np.isfinite(v)
     assert 0.0 <= q <= torsional_yield_Nm(od, idm, ym) * (1 + 1e-12)
     assert 0.0 < sf <= SAFETY_FACTOR_CAP
+
+
+# ---------------------------------------------------------------------------------- issue 14: curved holes
+from torquedrag.checks import (  # noqa: E402
+    buckled_extra_contact_N_per_m,
+    lateral_load_N_per_m,
+    local_buckling_mode,
+    lubinski_magnification,
+    torque_limit_Nm,
+)
+
+# The review's example: 5 in 19.5 lb/ft DP (OD 0.127, ID 0.1086 m, E 2.1e11 Pa), 327.5 N/m in
+# air in 1200 kg/m3 mud, 8 1/2 in hole, 20 deg inclination, 6 deg/30 m.
+EI5 = 2.1e11 * math.pi / 64 * (0.127**4 - 0.1086**4)       # = 1.247796e6 N m2
+W5 = 327.5 * (1 - 1200 / 7850)                               # = 277.436 N/m
+R_BODY = (0.2159 - 0.127) / 2                                # 0.04445 m
+R_TJ = (0.2159 - 0.1683) / 2                                 # 0.0238 m
+INC20 = math.radians(20.0)
+K6 = math.radians(6.0) / 30.0                                # 3.4907e-3 1/m
+
+
+def _planar(ei, w, r, inc, k, sign, c=1.0):
+    """Hand formula: P^2 = c^2 4 EI (w sin a + sign P k) / r -> (2 c^2 EI k / r)(sqrt(1 + ...) + sign)."""
+    a = c * c * 4.0 * ei / r
+    ws = w * math.sin(inc)
+    return 0.5 * a * k * (math.sqrt(1.0 + 4.0 * ws / (a * k * k)) + sign)
+
+
+def test_curved_hole_critical_loads_of_the_review_example():
+    # Build: (2 EI k / r)(1 + sqrt(1 + r w sin a / (EI k^2))) with the pipe-body r:
+    # 2 EI k / r = 2 * 1.247796e6 * 3.4907e-3 / 0.04445 = 195.98 kN;
+    # r w sin a / (EI k^2) = 0.04445 * 94.889 / (1.247796e6 * 1.21847e-5) = 0.27741 -> x 2.13023 = 417.48 kN
+    build = float(sinusoidal_critical_force_N(INC20, EI5, W5, R_BODY, curvature_1_per_m=K6, build_1_per_m=K6))
+    assert build == pytest.approx(_planar(EI5, W5, R_BODY, INC20, K6, +1), rel=1e-12)
+    assert build == pytest.approx(417.48e3, rel=1e-4)
+    # with the tool-joint clearance (as the review computed it) the build load is ~760 kN
+    tj = float(sinusoidal_critical_force_N(INC20, EI5, W5, R_TJ, curvature_1_per_m=K6, build_1_per_m=K6))
+    assert tj == pytest.approx(758.28e3, rel=1e-4)
+    # Drop: sqrt(...) - 1: 195.98 kN * 0.13023 = 25.52 kN, far below the straight-hole 103.2 kN
+    drop = float(sinusoidal_critical_force_N(INC20, EI5, W5, R_BODY, curvature_1_per_m=K6, build_1_per_m=-K6))
+    assert drop == pytest.approx(_planar(EI5, W5, R_BODY, INC20, K6, -1), rel=1e-12)
+    assert drop == pytest.approx(25.52e3, rel=1e-3)
+    straight = float(sinusoidal_critical_force_N(INC20, EI5, W5, R_BODY))
+    assert straight == pytest.approx(2 * math.sqrt(EI5 * W5 * math.sin(INC20) / R_BODY), rel=1e-14)
+    assert straight == pytest.approx(103.22e3, rel=1e-4)
+    assert drop < straight < build
+    # Helical: the same with c = sqrt 2 (A doubled): build 810.2 kN
+    hel = float(helical_critical_force_N(INC20, EI5, W5, R_BODY, curvature_1_per_m=K6, build_1_per_m=K6))
+    assert hel == pytest.approx(_planar(EI5, W5, R_BODY, INC20, K6, +1, c=math.sqrt(2)), rel=1e-12)
+
+
+def test_curved_hole_turn_is_the_biquadratic_root():
+    # Pure turn (curvature horizontal, build 0): q^2 = (w s)^2 + (P k)^2, so P^4 = A^2 ((w s)^2 + P^2 k^2),
+    # P^2 = (A^2 k^2 + sqrt(A^4 k^4 + 4 A^2 (w s)^2)) / 2 with A = 4 EI / r.
+    a = 4 * EI5 / R_BODY
+    ws = W5 * math.sin(INC20)
+    p2 = 0.5 * (a * a * K6 * K6 + math.sqrt(a**4 * K6**4 + 4 * a * a * ws * ws))
+    got = float(sinusoidal_critical_force_N(INC20, EI5, W5, R_BODY, curvature_1_per_m=K6, build_1_per_m=0.0))
+    assert got == pytest.approx(math.sqrt(p2), rel=1e-12)
+    # 3D: between the drop and build values, increasing with the build component
+    kbs = np.linspace(-K6, K6, 41)
+    f = sinusoidal_critical_force_N(INC20, EI5, W5, R_BODY, curvature_1_per_m=K6, build_1_per_m=kbs)
+    assert (np.diff(f) > 0).all()
+    assert f[0] == pytest.approx(_planar(EI5, W5, R_BODY, INC20, K6, -1), rel=1e-12)
+    # and tends to the straight hole as the curvature vanishes (Wu & Juvkam-Wold's limit)
+    small = sinusoidal_critical_force_N(INC20, EI5, W5, R_BODY, curvature_1_per_m=1e-9, build_1_per_m=0.5e-9)
+    assert small == pytest.approx(2 * math.sqrt(EI5 * ws / R_BODY), rel=1e-5)
+
+
+def test_curvature_inputs_are_checked():
+    with pytest.raises(InputError, match="build_1_per_m"):
+        sinusoidal_critical_force_N(INC20, EI5, W5, R_BODY, curvature_1_per_m=1e-3, build_1_per_m=2e-3)
+    with pytest.raises(InputError, match="curvature_1_per_m"):
+        helical_critical_force_N(INC20, EI5, W5, R_BODY, curvature_1_per_m=-1e-3)
+
+
+def test_lateral_load_build_drop_turn_by_hand():
+    ws = W5 * math.sin(INC20)  # 94.889 N/m
+    P = 200e3
+    # compression in a build adds P k (= 698.1 N/m) to the weight, in a drop subtracts it
+    assert lateral_load_N_per_m(-P, INC20, W5, K6, K6) == pytest.approx(ws + P * K6, rel=1e-13)
+    assert lateral_load_N_per_m(-P, INC20, W5, K6, -K6) == pytest.approx(P * K6 - ws, rel=1e-13)
+    assert lateral_load_N_per_m(-P, INC20, W5, K6, 0.0) == pytest.approx(math.hypot(ws, P * K6), rel=1e-13)
+    # tension in a build pulls to the high side (opposes weight): the soft-string sign
+    assert lateral_load_N_per_m(+P, INC20, W5, K6, K6) == pytest.approx(P * K6 - ws, rel=1e-13)
+
+
+def test_drop_window_local_mode():
+    # Planar drop, pipe body: f(P) = P^2 - A |w s - P k|, A = 4 EI / r.
+    # Roots: low side P1 = (A k / 2)(sqrt(1 + 4 w s/(A k^2)) - 1) = 25.52 kN; high side
+    # P = (A k / 2)(1 -+ sqrt(1 - 4 w s/(A k^2))) = 195.98 kN (1 -+ 0.85005) = 29.39 kN and 362.57 kN:
+    # buckled in (P1, 29.39 kN),
+    # held on the high side (stable) up to 362.57 kN, buckled above.
+    a = 4 * EI5 / R_BODY
+    ws = W5 * math.sin(INC20)
+    hk = 0.5 * a * K6
+    d = math.sqrt(1 - 4 * ws / (a * K6 * K6))
+    p2, p3 = hk * (1 - d), hk * (1 + d)
+    assert p2 == pytest.approx(29.39e3, rel=1e-3) and p3 == pytest.approx(362.57e3, rel=1e-4)
+    kw = dict(curvature_1_per_m=K6, build_1_per_m=-K6)
+    # at 26 kN q = 94.89 - 90.76 = 4.13 N/m: P^2 = 6.76e8 > A q = 4.64e8 (sinusoidal) < 2 A q = 9.27e8;
+    # at 27 kN q = 0.64 N/m: nothing holds the pipe, helical (above the vertical 5.55 (EI w^2)^(1/3) = 25.4 kN)
+    for P, expect in ((20e3, 0), (26e3, 1), (27e3, 2), (0.5 * (p2 + p3), 0), (1.01 * p3, 1), (3 * p3, 2)):
+        assert int(local_buckling_mode(-P, INC20, EI5, W5, R_BODY, **kw)) == expect, P
+    # outside drops the local mode is the threshold mode
+    fs = sinusoidal_critical_force_N(INC20, EI5, W5, R_BODY, curvature_1_per_m=K6, build_1_per_m=K6)
+    fh = helical_critical_force_N(INC20, EI5, W5, R_BODY, curvature_1_per_m=K6, build_1_per_m=K6)
+    F = -np.linspace(0, 1.5e6, 301)
+    np.testing.assert_array_equal(
+        local_buckling_mode(F, INC20, EI5, W5, R_BODY, curvature_1_per_m=K6, build_1_per_m=K6),
+        buckling_mode(F, fs, fh))
+
+
+def test_buckled_extra_contact_is_continuous_and_mitchell_beyond():
+    # Straight horizontal hole: q = w.  F_sin = 2 sqrt(EI w / r): r F_sin^2/(4 EI) = w exactly,
+    # so the extra contact starts from 0 there; at Chen's F_hel = sqrt 2 F_sin it is w (total
+    # contact 2 w = Mitchell's r F_hel^2/(4 EI)); beyond, total = r F^2/(4 EI).
+    hc = R_BODY / (4 * EI5)
+    fsin = 2 * math.sqrt(EI5 * W5 / R_BODY)
+    q = W5
+    ext = lambda P: float(buckled_extra_contact_N_per_m(-P, EI5, R_BODY, q, W5))
+    assert ext(0.999 * fsin) == 0.0
+    assert ext(fsin) == pytest.approx(0.0, abs=1e-9)
+    assert ext(1.001 * fsin) == pytest.approx(hc * (1.001 * fsin) ** 2 - W5, rel=1e-12)
+    assert ext(1.001 * fsin) < 0.003 * W5  # continuous: ~2e-3 w just above F_sin
+    assert ext(math.sqrt(2) * fsin) == pytest.approx(W5, rel=1e-12)
+    assert ext(600e3) + q == pytest.approx(float(helical_contact_force_N_per_m(-600e3, EI5, R_BODY)), rel=1e-12)
+    assert float(buckled_extra_contact_N_per_m(+600e3, EI5, R_BODY, q, W5)) == 0.0
+    # vertical hole (q = 0): starts at Lubinski's 1.94 (EI w^2)^(1/3) = 13.6 kN
+    fv = 1.94 * (EI5 * W5**2) ** (1 / 3)
+    assert float(buckled_extra_contact_N_per_m(-0.99 * fv, EI5, R_BODY, 0.0, W5)) == 0.0
+    assert float(buckled_extra_contact_N_per_m(-2 * fv, EI5, R_BODY, 0.0, W5)) == pytest.approx(3 * hc * fv**2,
+                                                                                                rel=1e-12)
+
+
+def test_pipe_body_clearance_effect_by_hand():
+    # The review's figures: tool-joint r (0.0238 m) against pipe-body r (0.04445 m) raises
+    # F_sin by sqrt(0.04445 / 0.0238) = 1.367 (+37 %) and cuts r F^2/(4 EI) at a given F by
+    # 0.0238 / 0.04445 = 0.535 (-46 %).
+    ratio = sinusoidal_critical_force_N(INC20, EI5, W5, R_TJ) / sinusoidal_critical_force_N(INC20, EI5, W5, R_BODY)
+    assert ratio == pytest.approx(math.sqrt(R_BODY / R_TJ), rel=1e-12)
+    assert ratio == pytest.approx(1.367, abs=1e-3)
+    cut = helical_contact_force_N_per_m(-3e5, EI5, R_TJ) / helical_contact_force_N_per_m(-3e5, EI5, R_BODY)
+    assert cut == pytest.approx(0.0238 / 0.04445, rel=1e-12)
+
+
+# ---------------------------------------------------------------------------------- issue 14: tool joints
+def test_lubinski_magnification_by_hand():
+    # API RP 7G App. A / Lubinski 1961: K = sqrt(T / EI), L = 180 in = 4.572 m (range 2).
+    # T = 1000 kN: K = sqrt(1e6 / 1.247796e6) = 0.895222 1/m, K L = 4.09296, tanh = 0.999448,
+    # factor = 4.0952 (the review's "x4 at 1000 kN").
+    kl = 4.572 * math.sqrt(1e6 / EI5)
+    assert kl == pytest.approx(4.09296, rel=1e-5)
+    m = float(lubinski_magnification(1e6, EI5, 4.572))
+    assert m == pytest.approx(kl / math.tanh(kl), rel=1e-14)
+    assert m == pytest.approx(4.0952, rel=1e-4)
+    # 100 kN: K L = 4.572 * 0.283092 = 1.29430, tanh = 12.311 / 14.311 = 0.86025 -> 1.50456
+    assert float(lubinski_magnification(1e5, EI5, 4.572)) == pytest.approx(1.50456, rel=2e-5)
+    # no magnification in compression, at zero tension, without tool joints; smooth near 0
+    np.testing.assert_array_equal(lubinski_magnification([-5e5, 0.0], EI5, 4.572), [1.0, 1.0])
+    assert float(lubinski_magnification(1e6, EI5, 0.0)) == 1.0
+    t = np.array([0.99e-4, 1.01e-4]) ** 2 * EI5 / 4.572**2  # K L just below / above the series switch
+    m2 = lubinski_magnification(t, EI5, 4.572)
+    assert m2[1] - m2[0] == pytest.approx((1.01e-8 * 1.01 - 0.99e-8 * 0.99) / 3, rel=1e-3)
+    # in von Mises the bending stress is multiplied: F = 1000 kN, kappa 6 deg/30 m
+    s_plain = axial_stress_worst_fibre_Pa(1e6, K6, 0.127, 0.1086, 2.1e11)
+    s_mag = axial_stress_worst_fibre_Pa(1e6, K6, 0.127, 0.1086, 2.1e11, bending_magnification=m)
+    sb = 2.1e11 * K6 * 0.127 / 2  # 46.55 MPa
+    assert s_mag - s_plain == pytest.approx((m - 1) * sb, rel=1e-12)
+
+
+def test_torque_limit_is_the_lower_of_tube_and_make_up():
+    lim, by = torque_limit_Nm([100e3, 100e3, 100e3], [51e3, np.inf, 150e3])
+    np.testing.assert_array_equal(lim, [51e3, 100e3, 100e3])
+    np.testing.assert_array_equal(by, [True, False, False])
+    lim, by = torque_limit_Nm(100e3, np.nan)
+    assert float(lim) == 100e3 and not bool(by)
+    with pytest.raises(InputError, match="makeup_torque_Nm"):
+        torque_limit_Nm(100e3, 0.0)
+
+
+def _horizontal_with(tmp_path, extra_keys: str):
+    """scenarios/horizontal/buckling.toml with extra keys in its string section."""
+    from conftest import ROOT
+    src = (ROOT / "scenarios" / "horizontal" / "buckling.toml").read_text()
+    src = src.replace('file = "survey.csv"', f'file = "{(ROOT / "scenarios" / "horizontal" / "survey.csv").as_posix()}"')
+    src = src.replace("yield_strength_Pa = 9.31e8", "yield_strength_Pa = 9.31e8\n" + extra_keys)
+    p = tmp_path / "h.toml"
+    p.write_text(src)
+    return p
+
+
+def test_make_up_torque_governs_the_torque_limit_and_the_report_says_so(tmp_path):
+    import torquedrag as td
+    # 5 in 19.5 lb/ft, Y = 931 MPa: tube torsional yield (Y/sqrt 3) J/(OD/2) = 100.6 kN m (RP 7G: 74.1 klbf ft);
+    # a 40 kN m make-up torque is lower and governs; at 400 kN WOB the surface torque (> 80 kN m)
+    # exceeds it: rotation is limited by the connections.
+    sc = td.load_scenario(_horizontal_with(tmp_path, "tool_joint_makeup_torque_Nm = 40000.0"))
+    r = td.solve(sc, operation="drill", weight_on_bit_N=400e3)
+    ch = r.checks
+    assert ch.torque_limit_governed_by == "tool-joint make-up torque"
+    assert ch.torque_limit_Nm == pytest.approx(40e3)
+    assert r.surface_torque_Nm > 40e3
+    assert r.lock_up and "tool-joint make-up torque" in r.lock_up_reason
+    assert r.profiles.extra["torque_limit_by_tool_joint"].all()
+    assert not any("make-up torque unknown" in n for n in ch.notes)
+    summ = ch.summary()
+    assert summ["torque_limit_governed_by"] == "tool-joint make-up torque"
+    # the key takes the scenario's torque units: 30 kft lbf = 30e3 * 1.3558179 N m = 40.675 kN m
+    sc_us = td.load_scenario(_horizontal_with(tmp_path, "tool_joint_makeup_torque_kft_lbf = 30.0\njoint_length_ft = 45.0"))
+    assert sc_us.string.sections[0].tool_joint_makeup_torque_Nm == pytest.approx(40.6745e3, rel=1e-5)
+    assert sc_us.string.sections[0].half_joint_length_m == pytest.approx(0.5 * 45 * 0.3048, rel=1e-12)
+    # without the key the limit is the tube's, and the report flags the unknown make-up torque
+    sc2 = td.load_scenario(_horizontal_with(tmp_path, ""))
+    r2 = td.solve(sc2, operation="drill", weight_on_bit_N=50e3)
+    assert r2.checks.torque_limit_governed_by == "tube torsional yield"
+    tube = 9.31e8 / math.sqrt(3) * math.pi / 32 * (0.127**4 - 0.1086**4) / (0.127 / 2)
+    assert tube == pytest.approx(100.6e3, rel=1e-3)
+    assert r2.checks.torque_limit_Nm <= tube and r2.checks.torque_limit_Nm > 0.95 * tube  # combined, low tension
+    assert any("make-up torque unknown" in n and "5 in 19.5" in n for n in r2.checks.notes)
+
+
+def test_lubinski_factor_enters_the_safety_factor_profile(tmp_path):
+    import torquedrag as td
+    sc = td.load_scenario(_horizontal_with(tmp_path, "joint_length_m = 13.7"))  # range 3, L = 6.85 m
+    r = td.solve(sc, operation="trip_out")
+    ex, p = r.profiles.extra, r.profiles
+    F = p.axial_force_N
+    ei = 2.1e11 * math.pi / 64 * (0.127**4 - 0.1086**4)
+    kl = 6.85 * np.sqrt(np.maximum(F, 0.0) / ei)
+    expect = np.where(kl > 1e-4, kl / np.tanh(np.maximum(kl, 1e-300)), 1.0)
+    np.testing.assert_allclose(ex["bending_magnification"], expect, rtol=1e-9)
+    assert ex["bending_magnification"][0] > 3.0  # > 1 MN at surface while pulling out
+    i = int(np.argmax(p.curvature_1_per_m))
+    vm = von_mises_Pa(F[i], p.torque_Nm[i], p.curvature_1_per_m[i], 0.127, 0.1086, 2.1e11,
+                      bending_magnification=expect[i])
+    assert ex["von_mises_Pa"][i] == pytest.approx(float(vm), rel=1e-12)
+
+
+@settings(max_examples=300, deadline=None)
+@given(inc=inc_st, ei=ei_st, w=st.one_of(st.just(0.0), st.floats(1e-3, 1e4)), r=r_st, f=finite_force,
+       k=st.one_of(st.just(0.0), st.floats(1e-8, 0.05)), share=st.floats(-1.0, 1.0))
+def test_curved_buckling_finite_ordered_and_consistent(inc, ei, w, r, f, k, share):
+    geo = dict(curvature_1_per_m=k, build_1_per_m=share * k)
+    fs = float(sinusoidal_critical_force_N(inc, ei, w, r, **geo))
+    fh = float(helical_critical_force_N(inc, ei, w, r, **geo))
+    assert np.isfinite(fs) and np.isfinite(fh) and 0.0 <= fs <= fh * (1 + 1e-12)
+    # the onset root: just below it the criterion is not met, at it q(P) = r P^2 / (4 EI) (or the vertical floor)
+    q = float(lateral_load_N_per_m(-fs, inc, w, k, share * k))
+    vert = 1.94 * np.cbrt(ei * w * w)
+    if fs > vert * (1 + 1e-9) and fs > 0:
+        assert r * fs * fs / (4 * ei) == pytest.approx(q, rel=1e-7, abs=1e-9 * (w + fs * k + 1e-300))
+        assert int(local_buckling_mode(-fs * (1 - 1e-6), inc, ei, w, r, **geo)) == 0
+    mode = int(local_buckling_mode(f, inc, ei, w, r, **geo))
+    ex = float(buckled_extra_contact_N_per_m(f, ei, r, float(lateral_load_N_per_m(f, inc, w, k, share * k)), w))
+    assert mode in (0, 1, 2) and np.isfinite(ex) and ex >= 0.0
+    if ex > 0.0:
+        assert mode >= 1  # extra contact only where the (local) sinusoidal criterion holds

@@ -210,6 +210,8 @@ def _section(t: _Table) -> Section:
         youngs_modulus_Pa=t.get_q("youngs_modulus", STRESS, 2.1e11),
         yield_strength_Pa=t.get_q("yield_strength", STRESS),
         tool_joint_od_m=t.get_q("tool_joint_od", DIAMETER),
+        tool_joint_makeup_torque_Nm=t.get_q("tool_joint_makeup_torque", TORQUE),
+        joint_length_m=t.get_q("joint_length", LENGTH),
     )
     t.done()
     return s

@@ -26,7 +26,8 @@ FMI_DECLARATIONS = {
     "ranges": {"equivalent_mass_kg": {"min": 0.0}, "max_line_pull_N": {"min": 0.0}, "max_power_W": {"min": 0.0},
                "max_speed_m_s": {"min": 0.0}, "kp_N_s_per_m": {"min": 0.0}, "ti_s": {"min": 0.0},
                "block_weight_N": {"min": 0.0}, "hold_speed_m_s": {"min": 0.0},
-               "stall_fraction": {"min": 0.0, "max": 1.0}, "max_substep_s": {"min": 0.0}},
+               "stall_fraction": {"min": 0.0, "max": 1.0}, "max_substep_s": {"min": 0.0},
+               "overpull_limit_N": {"min": 0.0}, "overpull_band_fraction": {"min": 0.0, "max": 1.0}},
 }
 
 # (name, description ending with the unit): fixed parameters, mapped 1:1 onto DrawworksParams fields
@@ -41,6 +42,14 @@ _PARAMETERS = (
     ("hold_speed_m_s", "Commands and speeds below this count as stopped, the brake sets [m/s]"),
     ("stall_fraction", "Stalled if the speed is below this fraction of the command [1]"),
     ("max_substep_s", "Largest internal integration step [s]"),
+    ("overpull_limit_N", "Overpull limiter: hookload at which hoisting stops, 0 = max_line_pull_N [N]"),
+    ("overpull_band_fraction", "Overpull limiter: hoisting speed backs off linearly over this fraction of "
+                               "the limit below it [1]"),
+)
+#: Boolean fixed parameters, mapped 1:1 onto DrawworksParams fields
+_FLAGS = (
+    ("overpull_limiter", "True: the hoisting speed backs off as the hookload approaches overpull_limit_N; "
+                         "False: line-pull limit only [1]"),
 )
 
 
@@ -49,14 +58,14 @@ class Drawworks(Fmi2Slave):
 
     author = "torquedrag developers"
     description = ("Drawworks hoisting dynamics reflected to the hook: velocity controller with hookload "
-                   "feed-forward, line-pull and power limits, brake (no free fall), stall flag. "
+                   "feed-forward, overpull (hookload) limiter, line-pull and power limits, brake (no free fall), stall flag. "
                    "Block position and velocity positive up.")
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self.default_experiment = DefaultExperiment(start_time=0.0, stop_time=60.0, step_size=0.1)
         defaults = dw.DrawworksParams()
-        for name, _ in _PARAMETERS:
+        for name, _ in _PARAMETERS + _FLAGS:
             setattr(self, name, getattr(defaults, name))
         self.initial_position_m = 0.0
         self.velocity_command = 0.0
@@ -74,6 +83,8 @@ class Drawworks(Fmi2Slave):
         fixed = dict(causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed)
         for name, text in _PARAMETERS:
             self.register_variable(Real(name, description=text, **fixed))
+        for name, text in _FLAGS:
+            self.register_variable(Boolean(name, description=text, **fixed))
         self.register_variable(Real("initial_position_m", description="Block position at start, up [m]", **fixed))
         self.register_variable(Real("velocity_command", causality=Fmi2Causality.input,
                                     description="Commanded block velocity, positive up (pulling out of hole) [m/s]"))
@@ -92,7 +103,8 @@ class Drawworks(Fmi2Slave):
 
     def exit_initialization_mode(self):
         try:
-            self._params = dw.DrawworksParams(**{name: float(getattr(self, name)) for name, _ in _PARAMETERS})
+            self._params = dw.DrawworksParams(**{name: float(getattr(self, name)) for name, _ in _PARAMETERS},
+                                              **{name: bool(getattr(self, name)) for name, _ in _FLAGS})
             self._state = dw.DrawworksState(block_position_m=float(self.initial_position_m))
             if all(math.isfinite(x) for x in self._inputs()):   # else do_step refuses with a message
                 self._state = dw.step(self._params, self._state, *self._inputs(), 0.0)

@@ -178,7 +178,8 @@ def test_default_rig_starts_line_pull_limited():
 @given(hookload=st.floats(0.9e6, 4.4e6))
 def test_power_limited_steady_hoisting_speed(hookload):
     # steady state of m v' = P/v - W is v = P/W (< max speed 1.5 m/s for W > 0.8 MN); F = W, F v = P
-    p = DrawworksParams()
+    # (overpull limiter off: its band, 4.0-4.45 MN, would slow the block below P/W)
+    p = DrawworksParams(overpull_limiter=False)
     s = run_dw(p, DrawworksState(), [(60.0, 1.5, hookload)], 0.1)[-1][1]
     assert s.block_velocity_m_s == pytest.approx(p.max_power_W / hookload, rel=1e-6)
     assert s.motor_force_N == pytest.approx(hookload, rel=1e-6)
@@ -197,7 +198,8 @@ def test_overload_from_rest_stalls_and_holds():
 def test_overload_while_hoisting_decelerates_then_holds_without_free_fall():
     # moving up at 0.5 m/s, W jumps to 5 MN: a = (4.45 - 5) / 2.2 = -0.25 m/s^2 (power limit off),
     # v = 0.5 - 0.25 t, x = 0.5 t - 0.125 t^2 until t = 2 s, then held at x = 0.5 m by the brake.
-    p = replace(DrawworksParams(), max_power_W=1e9)
+    # Overpull limiter off (the drive's force limit alone; with it, see test_overpull_limiter_*).
+    p = replace(DrawworksParams(), max_power_W=1e9, overpull_limiter=False)
     s0 = DrawworksState(block_velocity_m_s=0.5, brake_engaged=False)
     for t, s in run_dw(p, s0, [(4.0, 1.0, 5e6)], 0.1):
         if t < 1.95:
@@ -287,6 +289,74 @@ def test_drawworks_limits_always_hold(schedule):
     # no free fall: with W > F_max throughout, the block never moves down
     for _, s in run_dw(p, DrawworksState(), [(1.0, -1.0, 5e6), (1.0, 1.0, 4.6e6)], 0.1):
         assert s.block_velocity_m_s == 0.0
+
+
+def run_spring(params, v0, w0, k, t_end, dt=0.01):
+    """Block hoisting at ``v0`` against a linear spring: hookload W = w0 + k x, measured every ``dt``."""
+    s = DrawworksState(block_velocity_m_s=v0, brake_engaged=False)
+    loads, states = [], []
+    for _ in range(round(t_end / dt)):
+        w = w0 + k * s.block_position_m
+        s = drawworks.step(params, s, v0, w, dt)
+        loads.append(w0 + k * s.block_position_m)
+        states.append(s)
+    return loads, states
+
+
+def test_drive_force_limit_alone_overshoots_by_v_sqrt_km():
+    # Limiter off, P + feed-forward loop tracks v0 = 0.3 m/s with F = W until W reaches F_max = 1.5 MN;
+    # then F = F_max and m x'' = -k x: the block stops after v0 sqrt(m/k), the hook peaks at
+    # F_max + v0 sqrt(k m) = 1.5 MN + 0.3 sqrt(2.6e5 x 2.2e6) = 1.5 MN + 226.9 kN (harmonic, closed form).
+    p = DrawworksParams(max_line_pull_N=1.5e6, max_power_W=1e9, overpull_limiter=False)
+    k, v0 = 2.6e5, 0.3
+    loads, states = run_spring(p, v0, 1.3e6, k, 12.0)
+    over = max(loads) - p.max_line_pull_N
+    assert over == pytest.approx(v0 * math.sqrt(k * p.equivalent_mass_kg), rel=0.10)
+    assert states[-1].stalled and states[-1].brake_engaged
+
+
+@pytest.mark.parametrize("k", [2.6e5, 4.8e5])
+def test_overpull_limiter_stops_the_block_inside_the_band(k):
+    # Limiter on (limit = line pull 1.5 MN, band B = 150 kN): the same block and spring stop with the hook
+    # at or below the limit and inside the band; no drive saturation. The largest k is the design rule's
+    # edge, B = 4 k v0 (tau + dt) with tau = m/kp = 0.25 s, dt = 0.01 s: k = 150e3 / (4 x 0.3 x 0.26) = 4.8e5.
+    p = DrawworksParams(max_line_pull_N=1.5e6, max_power_W=1e9)
+    assert p.overpull_limit_effective_N == 1.5e6 and p.overpull_band_N == pytest.approx(1.5e5)
+    v0 = 0.3
+    loads, states = run_spring(p, v0, 1.2e6, k, 20.0)
+    assert max(loads) <= 1.5e6
+    assert loads[-1] >= 1.5e6 - 1.5e5 * p.hold_speed_m_s / v0 * 1.01   # brake sets where v_ref = hold speed
+    end = states[-1]
+    assert end.block_velocity_m_s == 0.0 and end.brake_engaged and end.stalled
+    assert all(abs(s.motor_force_N) < 1.5e6 for s in states)          # the drive never saturates
+
+
+def test_overpull_limiter_does_not_touch_lowering_or_light_loads():
+    p = DrawworksParams()
+    # lowering with the hook above the limit: not limited (only the line pull limits lowering)
+    s = run_dw(p, DrawworksState(), [(10.0, -0.5, 4.44e6)], 0.1)[-1][1]
+    assert s.block_velocity_m_s == pytest.approx(-0.5, rel=1e-9)
+    # below the band (W < 0.9 x 4.45 MN): same trajectory as with the limiter off
+    off = replace(p, overpull_limiter=False)
+    a = run_dw(p, DrawworksState(), [(10.0, 0.3, 3.9e6)], 0.1)
+    b = run_dw(off, DrawworksState(), [(10.0, 0.3, 3.9e6)], 0.1)
+    assert [s for _, s in a] == [s for _, s in b]
+    # inside the band at constant load: v = v_cmd (W_lim - W) / B = 0.3 x (4.45 - 4.2) / 0.445
+    s = run_dw(p, DrawworksState(), [(20.0, 0.3, 4.2e6)], 0.1)[-1][1]
+    assert s.block_velocity_m_s == pytest.approx(0.3 * 0.25 / 0.445, rel=1e-9) and not s.stalled
+    # explicit limit below the line pull
+    p2 = DrawworksParams(overpull_limit_N=3e6)
+    assert p2.overpull_band_N == pytest.approx(3e5)
+    s = run_dw(p2, DrawworksState(), [(5.0, 0.3, 3.0e6)], 0.1)[-1][1]
+    assert s.block_velocity_m_s == 0.0 and s.brake_engaged and s.stalled
+
+
+@pytest.mark.parametrize("field,value", [("overpull_limit_N", -1.0), ("overpull_band_fraction", 0.0),
+                                         ("overpull_band_fraction", 1.0), ("overpull_limiter", "yes")])
+def test_overpull_parameters_are_checked(field, value):
+    with pytest.raises(InputError) as e:
+        DrawworksParams(**{field: value})
+    assert e.value.field == field
 
 
 # ============================================================================ top drive

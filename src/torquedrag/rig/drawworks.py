@@ -13,6 +13,16 @@ Model (one rigid degree of freedom, see docs/rig.md)::
     F_lo       = -F_max, or max(-F_max, -P_max/|v|) when lowering (v < 0)
     dI/dt      = kp / Ti (v_ref - v), held while F is clipped and the error pushes further into
                  the limit (conditional-integration anti-windup)
+    v_ref      = clip(cmd, +-v_max) * s(W) when hoisting, clip(cmd, +-v_max) when lowering
+    s(W)       = clip((W_lim - W) / B, 0, 1)                 (overpull limiter, W_lim = overpull limit)
+
+* Overpull (hookload) limiter, as the driller's "max hookload" setting of a drawworks drive: the
+  hoisting speed reference backs off linearly over the band ``B`` below ``W_lim`` and is 0 at
+  ``W_lim``, so the block stops before the drive saturates and the hook then holds the load. With
+  the velocity loop's lag ``tau = m_eq / kp`` and a load rising as ``dW/dx = k`` (string stretch),
+  ``e = W_lim - W`` obeys ``tau e'' + e' + (k v_cmd / B) e = 0``: W never passes ``W_lim`` if
+  ``B >= 4 k v_cmd tau``; the rule used (docs/rig.md) adds the communication step ``dt`` (the
+  hookload input is sampled): ``B >= 4 k v_cmd (tau + dt)``. Lowering is not limited.
 
 * ``F`` is the force of the drive at the hook (fast-line pull x lines x efficiency, drum-motor
   torque reflected). ``F < 0`` means the motor brakes the drum's motion up or drives it down; the
@@ -99,6 +109,16 @@ class DrawworksParams:
         ``stalled`` needs the speed below this fraction of the command [-]: 0.05.
     max_substep_s
         Largest internal integration step [s]: 0.005 (reduced automatically for stiff settings).
+    overpull_limiter
+        True (default): the hoisting speed reference is scaled by ``clip((W_lim - W) / B, 0, 1)``, so
+        the hookload ``W`` (incl. ``block_weight_N``) stops at ``W_lim`` instead of the drive
+        saturating and the block's inertia overshooting by ``v sqrt(k m_eq)``. False: force limit only.
+    overpull_limit_N
+        ``W_lim`` [N]; 0 (default) = ``max_line_pull_N``.
+    overpull_band_fraction
+        ``B`` as a fraction of ``W_lim`` [-]: 0.1. Overshoot-free while ``B >= 4 k v_cmd (m_eq/kp + dt)``
+        (k = dW/dx of the load, dt = communication step): with the defaults 445 kN covers
+        k v_cmd <= 3.2e5 N/s, e.g. 0.3 m/s into 1.1e6 N/m. See docs/rig.md.
     """
 
     equivalent_mass_kg: float = 2.2e6
@@ -111,9 +131,22 @@ class DrawworksParams:
     hold_speed_m_s: float = 0.01
     stall_fraction: float = 0.05
     max_substep_s: float = 0.005
+    overpull_limiter: bool = True
+    overpull_limit_N: float = 0.0
+    overpull_band_fraction: float = 0.1
 
     def __post_init__(self):
         w = _WHERE
+        if not isinstance(self.overpull_limiter, (bool, int)) or isinstance(self.overpull_limiter, float):
+            raise InputError(w, "overpull_limiter", self.overpull_limiter, "expected True or False")
+        object.__setattr__(self, "overpull_limiter", bool(self.overpull_limiter))
+        object.__setattr__(self, "overpull_limit_N",
+                           check_positive(w, "overpull_limit_N", self.overpull_limit_N, allow_zero=True))
+        band = check_finite(w, "overpull_band_fraction", self.overpull_band_fraction)
+        if not 0.0 < band < 1.0:
+            raise InputError(w, "overpull_band_fraction", band,
+                             "expected a fraction of the overpull limit in (0, 1), e.g. 0.1")
+        object.__setattr__(self, "overpull_band_fraction", band)
         for name in ("equivalent_mass_kg", "max_line_pull_N", "max_power_W", "max_speed_m_s",
                      "kp_N_s_per_m", "hold_speed_m_s", "max_substep_s"):
             object.__setattr__(self, name, check_positive(w, name, getattr(self, name)))
@@ -126,6 +159,16 @@ class DrawworksParams:
         if self.hold_speed_m_s >= self.max_speed_m_s:
             raise InputError(w, "hold_speed_m_s", self.hold_speed_m_s,
                              f"expected less than max_speed_m_s = {self.max_speed_m_s!r} (typically 0.01 m/s)")
+
+    @property
+    def overpull_limit_effective_N(self) -> float:
+        """Hookload at which the limiter stops hoisting [N]: ``overpull_limit_N`` or, if 0, the line pull."""
+        return self.overpull_limit_N if self.overpull_limit_N > 0.0 else self.max_line_pull_N
+
+    @property
+    def overpull_band_N(self) -> float:
+        """Width of the limiter's band below the limit [N]."""
+        return self.overpull_band_fraction * self.overpull_limit_effective_N
 
     @property
     def substep_s(self) -> float:
@@ -259,14 +302,21 @@ def _substep(p, v, x, integ, braked, v_ref, load, h, depth=0):
     return v_new, x_new, i_new, False
 
 
+def overpull_factor(p: DrawworksParams, load: float) -> float:
+    """Overpull limiter's factor on the hoisting speed reference [-]: ``clip((W_lim - W) / B, 0, 1)``; 1 if off."""
+    if not p.overpull_limiter:
+        return 1.0
+    return min(max((p.overpull_limit_effective_N - load) / p.overpull_band_N, 0.0), 1.0)
+
+
 def _is_stalled(p: DrawworksParams, v: float, v_ref: float, load: float) -> bool:
     if abs(v_ref) <= p.hold_speed_m_s:
         return False
     direction = 1.0 if v_ref > 0.0 else -1.0
     if v * direction >= p.stall_fraction * abs(v_ref):
         return False
-    if direction > 0.0:
-        return load >= _force_limits(p, v)[1]
+    if direction > 0.0:     # the drive cannot give more, or the overpull limiter holds the block back
+        return load >= _force_limits(p, v)[1] or overpull_factor(p, load) < p.stall_fraction
     return load > p.max_line_pull_N
 
 
@@ -279,7 +329,7 @@ def step(params: DrawworksParams, state: DrawworksState, velocity_cmd_m_s: float
     velocity_cmd_m_s
         Commanded block velocity [m/s], + up; clipped to +-``max_speed_m_s``.
     hookload_N
-        Load carried by the hook [N], acting down.
+        Load carried by the hook [N], acting down; also the overpull limiter's measurement.
     dt_s
         Step [s], >= 0. ``dt_s = 0`` only recomputes the outputs for new inputs.
     """
@@ -292,8 +342,9 @@ def step(params: DrawworksParams, state: DrawworksState, velocity_cmd_m_s: float
     if not isinstance(state, DrawworksState):
         raise InputError(w, "state", type(state).__name__, "expected a DrawworksState")
 
-    v_ref = min(max(cmd, -params.max_speed_m_s), params.max_speed_m_s)
+    v_cmd = min(max(cmd, -params.max_speed_m_s), params.max_speed_m_s)
     load = hookload + params.block_weight_N
+    v_ref = v_cmd * overpull_factor(params, load) if v_cmd > 0.0 else v_cmd
     v, x, integ, braked = (state.block_velocity_m_s, state.block_position_m, state.integrator_N,
                            state.brake_engaged)
     n = math.ceil(dt / params.substep_s * (1.0 - 1e-12)) if dt > 0.0 else 0
@@ -307,4 +358,4 @@ def step(params: DrawworksParams, state: DrawworksState, velocity_cmd_m_s: float
         _, force = _force(params, v, integ, v_ref, load)
     return DrawworksState(block_velocity_m_s=v, block_position_m=x, integrator_N=integ,
                           brake_engaged=braked, motor_force_N=force,
-                          stalled=_is_stalled(params, v, v_ref, load))
+                          stalled=_is_stalled(params, v, v_cmd, load))

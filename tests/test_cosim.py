@@ -350,9 +350,10 @@ def test_trip_out_scenario_completes(fmu_dir):
 @pytest.mark.integration
 def test_deadlock_scenario_locks_up(fmu_dir):
     # pick-up without rotation needs ~1.88 MN at TD (quasi-static demand); the drawworks gives 1.5 MN of line
-    # pull. The elastic string stretches as the block rises (friction mobilises from the top), the drive
-    # saturates at 1.5 MN and the block stalls: the hook carries what the drive and the block's inertia
-    # give it, never the 1.88 MN demand of a string that does not move; then it holds that load exactly.
+    # pull. The elastic string stretches as the block rises (friction mobilises from the top). The drawworks'
+    # overpull limiter (limit = line pull, band 150 kN) backs the speed reference off as the hookload passes
+    # 1.35 MN, so the block stops with the hook at the limit instead of the drive saturating and the 2.2e6 kg
+    # of drum and block overshooting by v sqrt(k m) (~88 kN, 1589 kN without the limiter); then it holds.
     res = _run(COSIM / "deadlock.toml", fmu_dir)
     s = res.summary
     assert s["locked_up"] is True and s["status"] == "locked_up"
@@ -362,11 +363,12 @@ def test_deadlock_scenario_locks_up(fmu_dir):
     demand = td.solve(td.load_scenario(COSIM / "deadlock.toml"), operation="trip_out", axial_velocity_m_per_s=0.3,
                       rpm=0.0, profiles=False).hookload_N
     assert demand > 1.85e6
-    # the peak above the line pull is the drum and block inertia (2.2e6 kg reflected) stopping on the
-    # string: <= v_block sqrt(k m) with the block below 0.12 m/s and the string's ~2.6e5 N/m at the top
-    assert 1.5e6 < s["max_hookload_N"] <= 1.07 * 1.5e6
+    # the weight indicator never reads more than the rig can pull (issue 13: <= 1.02 x line pull), and the
+    # limiter has brought the hook into its band (> 1.35 MN) before it stopped the block
+    assert 1.35e6 < s["max_hookload_N"] <= 1.02 * 1.5e6
     stalled = res["block_velocity_m_per_s"] == 0.0
     held = res["hookload_N"][stalled][-10:]
+    assert len(held) == 10
     assert np.ptp(held) < 1e-6 * held.mean()                           # a stalled string holds its load
     assert abs(s["bit_depth_end_m"] - s["bit_depth_start_m"]) < 0.1   # it did not pull the stand
     assert any("LOCK-UP" in text for _, _, text in res.events)
@@ -479,7 +481,7 @@ def test_cli_json_last_line(fmu_dir):
     for key in ("locked_up", "stop_reason", "final_time_s", "max_hookload_N", "max_surface_torque_Nm",
                 "bit_depth_start_m", "bit_depth_end_m"):
         assert key in d
-    assert d["locked_up"] is True and d["final_time_s"] == pytest.approx(11.5)   # elastic string (docs/cosim.md)
+    assert d["locked_up"] is True and d["final_time_s"] == pytest.approx(8.3)    # elastic string (docs/cosim.md)
     assert "\r" not in r.stderr                                     # no progress bar when not a tty
 
 

@@ -344,6 +344,9 @@ def test_overpull_limiter_does_not_touch_lowering_or_light_loads():
     # inside the band at constant load: v = v_cmd (W_lim - W) / B = 0.3 x (4.45 - 4.2) / 0.445
     s = run_dw(p, DrawworksState(), [(20.0, 0.3, 4.2e6)], 0.1)[-1][1]
     assert s.block_velocity_m_s == pytest.approx(0.3 * 0.25 / 0.445, rel=1e-9) and not s.stalled
+    # from rest in the upper half of the band (s = 0.34 < 0.5, restart hysteresis): held, stalled
+    s = run_dw(p, DrawworksState(), [(5.0, 0.3, 4.3e6)], 0.1)[-1][1]
+    assert s.block_velocity_m_s == 0.0 and s.brake_engaged and s.stalled
     # explicit limit below the line pull
     p2 = DrawworksParams(overpull_limit_N=3e6)
     assert p2.overpull_band_N == pytest.approx(3e5)

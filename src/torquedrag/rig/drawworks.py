@@ -22,7 +22,9 @@ Model (one rigid degree of freedom, see docs/rig.md)::
   the velocity loop's lag ``tau = m_eq / kp`` and a load rising as ``dW/dx = k`` (string stretch),
   ``e = W_lim - W`` obeys ``tau e'' + e' + (k v_cmd / B) e = 0``: W never passes ``W_lim`` if
   ``B >= 4 k v_cmd tau``; the rule used (docs/rig.md) adds the communication step ``dt`` (the
-  hookload input is sampled): ``B >= 4 k v_cmd (tau + dt)``. Lowering is not limited.
+  hookload input is sampled): ``B >= 4 k v_cmd (tau + dt)``. Lowering is not limited. A block the
+  limiter has stopped (brake set) starts hoisting again only once ``W`` is back in the lower half of
+  the band (hysteresis: the string's damping load falls when the block stops).
 
 * ``F`` is the force of the drive at the hook (fast-line pull x lines x efficiency, drum-motor
   torque reflected). ``F < 0`` means the motor brakes the drum's motion up or drives it down; the
@@ -309,14 +311,19 @@ def overpull_factor(p: DrawworksParams, load: float) -> float:
     return min(max((p.overpull_limit_effective_N - load) / p.overpull_band_N, 0.0), 1.0)
 
 
-def _is_stalled(p: DrawworksParams, v: float, v_ref: float, load: float) -> bool:
+#: the overpull limiter lets a held block start again only below this factor's hysteresis (half the band)
+_RESTART_FACTOR = 0.5
+
+
+def _is_stalled(p: DrawworksParams, v: float, v_ref: float, load: float, braked: bool = False) -> bool:
     if abs(v_ref) <= p.hold_speed_m_s:
         return False
     direction = 1.0 if v_ref > 0.0 else -1.0
     if v * direction >= p.stall_fraction * abs(v_ref):
         return False
     if direction > 0.0:     # the drive cannot give more, or the overpull limiter holds the block back
-        return load >= _force_limits(p, v)[1] or overpull_factor(p, load) < p.stall_fraction
+        f = overpull_factor(p, load)
+        return load >= _force_limits(p, v)[1] or f < p.stall_fraction or (braked and f < _RESTART_FACTOR)
     return load > p.max_line_pull_N
 
 
@@ -344,7 +351,13 @@ def step(params: DrawworksParams, state: DrawworksState, velocity_cmd_m_s: float
 
     v_cmd = min(max(cmd, -params.max_speed_m_s), params.max_speed_m_s)
     load = hookload + params.block_weight_N
-    v_ref = v_cmd * overpull_factor(params, load) if v_cmd > 0.0 else v_cmd
+    v_ref = v_cmd
+    if v_cmd > 0.0:
+        factor = overpull_factor(params, load)
+        # hysteresis: a block the limiter has stopped (brake set) starts again only once the hookload is back
+        # in the lower half of the band; the string's velocity-dependent load (damping, kinetic friction)
+        # falls when the block stops, and restarting at once would chatter between stop and start
+        v_ref = 0.0 if (state.brake_engaged and factor < _RESTART_FACTOR) else v_cmd * factor
     v, x, integ, braked = (state.block_velocity_m_s, state.block_position_m, state.integrator_N,
                            state.brake_engaged)
     n = math.ceil(dt / params.substep_s * (1.0 - 1e-12)) if dt > 0.0 else 0
@@ -358,4 +371,4 @@ def step(params: DrawworksParams, state: DrawworksState, velocity_cmd_m_s: float
         _, force = _force(params, v, integ, v_ref, load)
     return DrawworksState(block_velocity_m_s=v, block_position_m=x, integrator_N=integ,
                           brake_engaged=braked, motor_force_N=force,
-                          stalled=_is_stalled(params, v, v_cmd, load))
+                          stalled=_is_stalled(params, v, v_cmd, load, braked))

@@ -441,7 +441,10 @@ def replay(logs_or_signals, spans: Sequence[ScenarioSpan] | Scenario, options: R
     tare_slips = estimate_tare_from_slips(sig.hookload_N, tr0.mask("in_slips", steady=False))
     track = detect_states(sig, tare_slips if tare_slips is not None else tr0.tare_N, string_weight_N=weight,
                           thresholds=opts.thresholds)
-    tare_slips = estimate_tare_from_slips(sig.hookload_N, track.mask("in_slips", steady=False))
+    in_slips = track.mask("in_slips", steady=False)
+    if opts.fit_until_s is not None:   # the measurement model learns from the fit window only (no look-ahead)
+        in_slips = in_slips & (sig.time_s <= opts.fit_until_s)
+    tare_slips = estimate_tare_from_slips(sig.hookload_N, in_slips)
     idx, groups, _ = _modelled_samples(sig, track, spans, opts)
     if idx.size:
         tds = np.array([prepare(sp.scenario).grid.total_md_m for sp in spans])

@@ -212,7 +212,9 @@ def test_deadlock_recording_shows_the_stall(fmu_dir, tmp_path):
     _, limit = _column(store, "/rig/line_pull_limit", "Scalars:scalars")
     assert {v[0] for v in limit} == {1500.0}               # [cosim.drawworks] max_line_pull_N = 1.5e6 N, in kN
     _, hook = _column(store, "/surface/hookload", "Scalars:scalars")
-    assert max(v[0] for v in hook) > 1500.0                # the string asks more than the drive can pull
+    # the string asks more than the drive can pull; the drawworks' overpull limiter stops the block inside its
+    # band below the 1500 kN line pull (docs/rig.md): the weight indicator never reads more than the rig can pull
+    assert 1350.0 < max(v[0] for v in hook) <= 1.02 * 1500.0
     t, states = _column(store, "/state/rig", "StateChange:state")
     assert "stalled" in [s[0] for s in states] and states[-1][0] == "LOCK-UP"
     assert t[-1] == pytest.approx(res.summary["lock_up_time_s"])

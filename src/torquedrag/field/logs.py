@@ -21,7 +21,6 @@ from datetime import datetime, timezone
 from pathlib import Path
 from types import MappingProxyType
 from typing import Mapping, Sequence
-from xml.parsers import expat
 
 import numpy as np
 
@@ -409,32 +408,20 @@ def _convert_curves(chunk_where: str, mnemonics, units_, columns, nulls, where_o
 
 # --------------------------------------------------------------------------- WITSML parsing
 
-class _LogHandler:
+class _LogHandler(gio.ExpatHandler):
     """expat callbacks for WITSML 1.4.1.1 <logs>/<log>: header, logCurveInfo and logData."""
 
     _HEADER = {"nameWell", "name", "indexType", "indexCurve", "nullValue", "direction"}
     _CURVE = {"mnemonic", "unit", "nullValue", "curveDescription", "classWitsml", "columnIndex"}
 
     def __init__(self, parser, where: str):
-        self.p = parser
-        self.where = where
+        super().__init__(parser, where)
         self.stack: list[str] = []
-        self.root: str | None = None
         self.logs: list[dict] = []
         self.cur: dict | None = None
         self.curve: dict | None = None
         self.text: list[str] | None = None
         self.data_line = 0
-
-    def _here(self) -> str:
-        return f"{self.where}:{self.p.CurrentLineNumber}"
-
-    def doctype(self, name, *args):
-        raise InputError(self._here(), "DOCTYPE", name, "DOCTYPE/ENTITY declarations are not allowed; "
-                                                        "remove the <!DOCTYPE ...> block")
-
-    def entity(self, name, *args):
-        raise InputError(self._here(), "ENTITY", name, "ENTITY declarations are not allowed; remove them")
 
     def start(self, name, attrs):
         local = name.rsplit("}", 1)[-1]
@@ -490,29 +477,9 @@ class _LogHandler:
 
 
 def _expat_parse(path: Path, handler_cls, what: str):
-    where = str(path)
-    data = gio._read_bytes(path)
-    p = expat.ParserCreate(namespace_separator="}")
-    h = handler_cls(p, where)
-    p.StartDoctypeDeclHandler = h.doctype
-    p.EntityDeclHandler = h.entity
-    p.SetParamEntityParsing(expat.XML_PARAM_ENTITY_PARSING_NEVER)
-    p.StartElementHandler = h.start
-    p.EndElementHandler = h.end
-    p.CharacterDataHandler = h.chars
-    p.buffer_text = True
-    try:
-        p.Parse(data, True)
-    except InputError:
-        raise
-    except expat.ExpatError as e:
-        raise InputError(f"{where}:{e.lineno}", "xml", expat.ErrorString(e.code),
-                         f"the file is not well-formed XML; expected a WITSML 1.4.1.1 {what}") from None
-    except (LookupError, ValueError, UnicodeError, RecursionError, MemoryError) as e:
-        raise InputError(where, "xml", str(e)[:60], f"cannot parse the XML; expected a UTF-8 WITSML 1.4.1.1 "
-                                                    f"{what}") from None
+    h = gio.parse_xml(path, handler_cls, what)
     if h.root is None:
-        raise InputError(where, "xml", "no elements", f"expected a WITSML 1.4.1.1 {what}")
+        raise InputError(str(path), "xml", "no elements", f"expected a WITSML 1.4.1.1 {what}")
     return h
 
 

@@ -14,7 +14,6 @@ import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
-from xml.parsers import expat
 
 import numpy as np
 
@@ -66,46 +65,34 @@ class _El:
         return None if c is None else c.text.strip()
 
 
+class _TreeHandler(gio.ExpatHandler):
+    """Collects the whole document as a tree of :class:`_El` (the rig objects are small)."""
+
+    def __init__(self, parser, where: str):
+        super().__init__(parser, where)
+        self.stack: list[_El] = []
+        self.top: list[_El] = []
+
+    def start(self, name, attrs):
+        e = _El(name.rsplit("}", 1)[-1], dict(attrs), self.p.CurrentLineNumber)
+        if self.stack:
+            self.stack[-1].children.append(e)
+        else:
+            self.top.append(e)
+            self.root = e.tag
+        self.stack.append(e)
+
+    def end(self, name):
+        self.stack.pop()
+
+    def chars(self, data):
+        if self.stack:
+            self.stack[-1].text += data
+
+
 def _parse_tree(path: Path, what: str) -> _El:
     where = str(path)
-    data = gio._read_bytes(path)
-    p = expat.ParserCreate(namespace_separator="}")
-    stack: list[_El] = []
-    root: list[_El] = []
-
-    def start(name, attrs):
-        e = _El(name.rsplit("}", 1)[-1], dict(attrs), p.CurrentLineNumber)
-        if stack:
-            stack[-1].children.append(e)
-        else:
-            root.append(e)
-        stack.append(e)
-
-    def end(name):
-        stack.pop()
-
-    def chars(d):
-        if stack:
-            stack[-1].text += d
-
-    def doctype(name, *a):
-        raise InputError(f"{where}:{p.CurrentLineNumber}", "DOCTYPE", name,
-                         "DOCTYPE/ENTITY declarations are not allowed; remove the <!DOCTYPE ...> block")
-
-    p.StartElementHandler, p.EndElementHandler, p.CharacterDataHandler = start, end, chars
-    p.StartDoctypeDeclHandler = doctype
-    p.EntityDeclHandler = lambda name, *a: doctype(name)
-    p.SetParamEntityParsing(expat.XML_PARAM_ENTITY_PARSING_NEVER)
-    p.buffer_text = True
-    try:
-        p.Parse(data, True)
-    except InputError:
-        raise
-    except expat.ExpatError as e:
-        raise InputError(f"{where}:{e.lineno}", "xml", expat.ErrorString(e.code),
-                         f"the file is not well-formed XML; expected a WITSML 1.4.1.1 {what}") from None
-    except (LookupError, ValueError, UnicodeError, RecursionError, MemoryError) as e:
-        raise InputError(where, "xml", str(e)[:60], f"cannot parse the XML; expected a WITSML 1.4.1.1 {what}") from None
+    root = gio.parse_xml(path, _TreeHandler, what).top
     if not root:
         raise InputError(where, "xml", "no elements", f"expected a WITSML 1.4.1.1 {what}")
     return root[0]

@@ -607,21 +607,14 @@ def _witsml_unit(kind: str, uom: str | None) -> tuple[str, float] | None:
     return canon, (_LENGTH_SI[canon] if kind == "length" else _ANGLE_SI[canon])
 
 
-class _WitsmlHandler:
-    """pyexpat callbacks collecting ``trajectoryStation`` md/incl/azi (text, uom, line)."""
-
-    _FIELDS = ("md", "incl", "azi")
+class ExpatHandler:
+    """Base of the pyexpat callback objects of the WITSML readers (:func:`parse_xml`): positions as
+    ``file:line`` and no DOCTYPE/ENTITY declarations (entity expansion attacks)."""
 
     def __init__(self, parser, where: str):
         self.p = parser
         self.where = where
-        self.stack: list[str] = []
-        self.root: str | None = None
-        self.n_traj = 0
-        self.stations: list[dict] = []
-        self.current: dict | None = None   # station being read
-        self.field: str | None = None      # md/incl/azi element being read
-        self.text: list[str] = []
+        self.root: str | None = None   # local name of the root element, set by ``start``
 
     def _here(self) -> str:
         return f"{self.where}:{self.p.CurrentLineNumber}"
@@ -632,6 +625,55 @@ class _WitsmlHandler:
 
     def entity(self, name, *args):
         raise InputError(self._here(), "ENTITY", name, "ENTITY declarations are not allowed; remove them")
+
+    def start(self, name, attrs): ...
+
+    def end(self, name): ...
+
+    def chars(self, data): ...
+
+
+def parse_xml(path: Path, make_handler, what: str):
+    """Parse the XML file ``path`` into the callbacks of ``make_handler(parser, where)`` (an
+    :class:`ExpatHandler`), namespaces split at "}", no DTDs; returns the handler.  Malformed or
+    undecodable files are one-line InputErrors naming the file (and line) and ``what`` was expected."""
+    where = str(path)
+    data = _read_bytes(path)
+    p = expat.ParserCreate(namespace_separator="}")
+    h = make_handler(p, where)
+    p.StartDoctypeDeclHandler = h.doctype
+    p.EntityDeclHandler = h.entity
+    p.SetParamEntityParsing(expat.XML_PARAM_ENTITY_PARSING_NEVER)
+    p.StartElementHandler = h.start
+    p.EndElementHandler = h.end
+    p.CharacterDataHandler = h.chars
+    p.buffer_text = True
+    try:
+        p.Parse(data, True)
+    except InputError:
+        raise
+    except expat.ExpatError as e:
+        raise InputError(f"{where}:{e.lineno}", "xml", expat.ErrorString(e.code),
+                         f"the file is not well-formed XML; expected a WITSML 1.4.1.1 {what}") from None
+    except (LookupError, ValueError, UnicodeError, RecursionError, MemoryError) as e:
+        raise InputError(where, "xml", str(e)[:60], f"cannot parse the XML; expected a UTF-8 WITSML 1.4.1.1 "
+                                                    f"{what}") from None
+    return h
+
+
+class _WitsmlHandler(ExpatHandler):
+    """pyexpat callbacks collecting ``trajectoryStation`` md/incl/azi (text, uom, line)."""
+
+    _FIELDS = ("md", "incl", "azi")
+
+    def __init__(self, parser, where: str):
+        super().__init__(parser, where)
+        self.stack: list[str] = []
+        self.n_traj = 0
+        self.stations: list[dict] = []
+        self.current: dict | None = None   # station being read
+        self.field: str | None = None      # md/incl/azi element being read
+        self.text: list[str] = []
 
     def start(self, name, attrs):
         local = name.rsplit("}", 1)[-1]
@@ -679,28 +721,7 @@ class _WitsmlHandler:
 
 
 def _parse_witsml(path: Path) -> _WitsmlHandler:
-    where = str(path)
-    data = _read_bytes(path)
-    p = expat.ParserCreate(namespace_separator="}")
-    h = _WitsmlHandler(p, where)
-    p.StartDoctypeDeclHandler = h.doctype
-    p.EntityDeclHandler = h.entity
-    p.SetParamEntityParsing(expat.XML_PARAM_ENTITY_PARSING_NEVER)
-    p.StartElementHandler = h.start
-    p.EndElementHandler = h.end
-    p.CharacterDataHandler = h.chars
-    p.buffer_text = True
-    try:
-        p.Parse(data, True)
-    except InputError:
-        raise
-    except expat.ExpatError as e:
-        raise InputError(f"{where}:{e.lineno}", "xml", expat.ErrorString(e.code),
-                         "the file is not well-formed XML; expected a WITSML 1.4.1.1 trajectory") from None
-    except (LookupError, ValueError, UnicodeError) as e:
-        raise InputError(where, "xml", str(e)[:60], "cannot parse the XML; expected a UTF-8 WITSML 1.4.1.1 "
-                                                    "trajectory") from None
-    return h
+    return parse_xml(path, _WitsmlHandler, "trajectory")
 
 
 def _survey_witsml(path) -> tuple[Survey, object, dict]:

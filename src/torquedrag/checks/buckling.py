@@ -195,7 +195,10 @@ def _critical(a, ws, kb, kt2):
     multi = turn & (kb < 0.0)
     if multi.any():
         A, W, B, T2, L, H = (v[multi] for v in (a, ws, kb, kt2, lo, hi))
-        grid = L * (H / L) ** np.linspace(0.0, 1.0, 48)[:, None]
+        # the scan starts at 1e-12 hi at the lowest: with a vanishing gravity load (inc ~ 1e-309) lo underflows
+        # and hi / lo would overflow; a root below the floor is still bracketed by [lo, floor] (j = 0 below)
+        G = np.maximum(L, 1e-12 * H)
+        grid = G * (H / G) ** np.linspace(0.0, 1.0, 48)[:, None]
         grid[-1] = H
         pos = f(grid, A, W, B, T2) > 0.0
         pos[-1] = True                                         # f(hi) >= 0 (rounding aside)

@@ -9,6 +9,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import settings
+
+# CI (CI=true) replays the same hypothesis examples on every run, so a red CI is a reproducible defect, not
+# the luck of the draw; developers' runs keep drawing new examples and so keep finding new edge cases.
+settings.register_profile("ci", derandomize=True, print_blob=True)
+if os.environ.get("CI"):
+    settings.load_profile("ci")
 
 ROOT = Path(__file__).resolve().parents[1]
 SRC = ROOT / "src"

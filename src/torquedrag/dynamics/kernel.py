@@ -81,37 +81,10 @@ COEFFICIENTS = ("m", "J", "r", "ka", "kt", "ca", "ct", "p", "An", "Ab", "kR", "l
 
 
 def _content_keyed_cache():
-    """numba cache class keyed by this file's content (as solver/kernel.py does, for this file)."""
-    import hashlib
+    """numba cache class keyed by this file's content and import name (solver.kernel's, for this file)."""
+    from ..solver.kernel import content_keyed_cache
 
-    from numba.core import caching as nc
-
-    here = os.path.abspath(__file__)
-    with open(here, "rb") as f:
-        digest = hashlib.sha1(f.read()).hexdigest()[:16]
-    root = os.environ.get("TORQUEDRAG_NUMBA_CACHE_DIR") or os.path.join(
-        nc.AppDirs(appname="numba", appauthor=False).user_cache_dir, "torquedrag")
-
-    class _ContentKeyedLocator(nc.UserWideCacheLocator):
-        def __init__(self, py_func, py_file):
-            super().__init__(py_func, py_file)
-            self._cache_path = os.path.join(root, f"dynamics-{digest}")
-
-        @classmethod
-        def from_function(cls, py_func, py_file):
-            if os.path.abspath(py_file) != here:
-                return None
-            return super().from_function(py_func, py_file)
-
-    base = getattr(nc, "CacheImpl", None) or getattr(nc, "_CacheImpl")
-
-    class _Impl(nc.CompileResultCacheImpl):
-        _locator_classes = [_ContentKeyedLocator] + list(base._locator_classes)
-
-    class _Cache(nc.FunctionCache):
-        _impl_class = _Impl
-
-    return _Cache
+    return content_keyed_cache(__file__, __name__, "dynamics")
 
 
 _CACHE_CLASS = None

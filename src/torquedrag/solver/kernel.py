@@ -37,7 +37,7 @@ Two ways to run it:
 
 Written as plain loops over floats so that numba (optional, extra 'fast') can compile it;
 without numba it runs as Python.  Compiled code is cached on disk, shared by every copy of
-this file (see :func:`_content_keyed_cache`).
+this file (see :func:`content_keyed_cache`).
 """
 from __future__ import annotations
 
@@ -62,7 +62,7 @@ COMPILED = bool(HAVE_NUMBA and not _numba.config.DISABLE_JIT)
 CACHE_DIR = ""
 
 
-def _content_keyed_cache():
+def content_keyed_cache(file: str = __file__, module: str = __name__, prefix: str = "kernel"):
     """numba cache class for this file whose first locator keys the cache by the file's content.
 
     numba's default in-tree cache (``__pycache__`` next to this file) lives with each copy of
@@ -70,24 +70,25 @@ def _content_keyed_cache():
     run) recompiles.  Here the cache folder is ``<user cache>/numba/torquedrag/kernel-<sha1 of
     this file>`` (or ``$TORQUEDRAG_NUMBA_CACHE_DIR/kernel-<sha1>``), shared by every copy of the
     same source; numba's own locators (in-tree, user-wide, ...) follow if it is not writable.
+    Another compiled module (``file``, imported as ``module``) gets ``<prefix>-<sha1>`` the same way.
     """
     import hashlib
 
     from numba.core import caching as nc
 
-    here = os.path.abspath(__file__)
+    here = os.path.abspath(file)
     with open(here, "rb") as f:
         digest = hashlib.sha1(f.read()).hexdigest()[:16]
-    # numba's cached code names this module: a copy imported under another name (each FMU build loads
+    # numba's cached code names the module: a copy imported under another name (each FMU build loads
     # its packed torquedrag as _torquedrag_fmu_<key>.torquedrag) gets its own folder
-    tag = "" if __name__ == "torquedrag.solver.kernel" else "-" + __name__.split(".")[0]
+    tag = "" if module.startswith("torquedrag.") else "-" + module.split(".")[0]
     root = os.environ.get("TORQUEDRAG_NUMBA_CACHE_DIR") or os.path.join(
         nc.AppDirs(appname="numba", appauthor=False).user_cache_dir, "torquedrag")
 
     class _ContentKeyedLocator(nc.UserWideCacheLocator):
         def __init__(self, py_func, py_file):
             super().__init__(py_func, py_file)
-            self._cache_path = os.path.join(root, f"kernel-{digest}{tag}")
+            self._cache_path = os.path.join(root, f"{prefix}-{digest}{tag}")
 
         @classmethod
         def from_function(cls, py_func, py_file):
@@ -109,7 +110,7 @@ def _content_keyed_cache():
 _CACHE_CLASS = None
 if COMPILED:
     try:
-        _CACHE_CLASS = _content_keyed_cache()
+        _CACHE_CLASS = content_keyed_cache()
     except Exception:  # pragma: no cover - numba's caching internals changed: numba's own cache
         _CACHE_CLASS = None
 

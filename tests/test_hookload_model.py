@@ -206,3 +206,51 @@ def test_fit_recovers_friction_tare_and_sheave_within_honest_errors(slant):
     assert ((ratio > 0.6) & (ratio < 1.6)).all(), ratio
     # the fit is informative: the friction factor to a few hundredths
     assert se[:, 0].mean() < 0.05
+
+
+def test_speed_error_is_proportional_to_the_load_and_inverts():
+    """reading = (F + tare)(1 + a_d + b_d |v|) per direction d, none at rest; true_hookload inverts it."""
+    s = HookloadSensor(tare_N=600e3, motion_up=(0.03, -0.01), motion_down=(-0.005, -0.07))
+    F = np.array([1e6, 1e6, 1e6, 1e6])
+    d = np.array([1, 0, -1, -1])
+    v = np.array([0.5, 0.0, 0.5, 1.0])
+    np.testing.assert_allclose(s.hookload(F, d, v), 1.6e6 * np.array([1.025, 1.0, 1 - 0.04, 1 - 0.075]), rtol=1e-12)
+    np.testing.assert_allclose(s.true_hookload(s.hookload(F, d, v), d, v), 1.6e6, rtol=1e-12)
+    # the speed's sign does not matter (a speed, not a velocity); no speed: the constant terms alone
+    np.testing.assert_allclose(s.hookload(F, d, -v), s.hookload(F, d, v))
+    np.testing.assert_allclose(s.hookload(F, d), 1.6e6 * np.array([1.03, 1.0, 0.995, 0.995]))
+    with pytest.raises(InputError, match="motion_down"):
+        HookloadSensor(motion_down=(0.0, float("nan")))
+
+
+def test_empty_block_speed_error_recovered_with_honest_errors():
+    """Empty block at 0.2-1.4 m/s both ways, 600 kN tare, 10 kN noise, truth +3 % hoisting and
+    -(0.5 % + 7 % per m/s) lowering: over 200 noise realisations every coefficient scatters as its
+    reported standard error says (z s.d. 0.8-1.2) and is unbiased.  A direction with too few moving
+    samples gets no term, one at a single speed a constant only (both said in the notes)."""
+    rng = np.random.default_rng(21)
+    truth = HookloadSensor(tare_N=600e3, motion_up=(0.03, 0.0), motion_down=(-0.005, -0.07))
+    n_rest, n_mov = 200, 40
+    d = np.r_[np.zeros(n_rest), np.ones(n_mov), -np.ones(n_mov)]
+    v = np.r_[np.zeros(n_rest), rng.uniform(0.2, 1.4, 2 * n_mov)]
+    true = {"a_up": 0.03, "b_up_s_per_m": 0.0, "a_down": -0.005, "b_down_s_per_m": -0.07}
+    z = {k: [] for k in true}
+    for _ in range(200):
+        h = truth.hookload(np.zeros(d.size), d, v) + rng.normal(0, 10e3, d.size)
+        f = fit_empty_block(h, d, mode="speed", speed_m_per_s=v)
+        for k, t in true.items():
+            z[k].append((f.fit.value(k) - t) / f.fit.standard_error(k))
+    for k, zz in z.items():
+        zz = np.array(zz)
+        assert 0.8 < zz.std(ddof=1) < 1.2 and abs(zz.mean()) < 0.3, (k, zz.mean(), zz.std(ddof=1))
+    assert f.motion_up == pytest.approx((f.fit.value("a_up"), f.fit.value("b_up_s_per_m")))
+    # hoisting: 3 samples only; lowering: all at 0.8 m/s
+    d2 = np.r_[np.zeros(50), np.ones(3), -np.ones(20)]
+    v2 = np.r_[np.zeros(50), np.full(3, 0.5), np.full(20, 0.8)]
+    h2 = truth.hookload(np.zeros(d2.size), d2, v2) + rng.normal(0, 1e3, d2.size)
+    f2 = fit_empty_block(h2, d2, mode="speed", speed_m_per_s=v2)
+    assert f2.fit.names == ("a_down",) and f2.motion_up == (0.0, 0.0)
+    assert f2.motion_down[0] == pytest.approx(-0.005 - 0.07 * 0.8, abs=2e-3) and f2.motion_down[1] == 0.0
+    assert any("hoisting: only 3" in n for n in f2.notes) and any("constant error" in n for n in f2.notes)
+    with pytest.raises(InputError, match="speed_m_per_s"):
+        fit_empty_block(h2, d2, mode="speed")

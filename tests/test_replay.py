@@ -57,20 +57,28 @@ def test_replay_recovers_friction_and_tare_and_predicts_held_out(j_well):
     sig, truth, bounds = synthetic_run(j_well, seq=TRIPS, mu=0.25, noise_N=3e3, seed=1)
     sc = td.load_scenario(j_well)
     t_fit = bounds[7]  # fit on the pick-ups, predict the slack-offs and the rotation
-    res = replay(sig, ScenarioSpan(sc), ReplayOptions(fit_until_s=t_fit))
-    # pick-ups only in the fit window: the tare is read in the slips (auto), only mu is fitted
+    # the tare read in the slips, only mu fitted: exact here (the synthetic string weight is the model's)
+    res = replay(sig, ScenarioSpan(sc), ReplayOptions(fit_until_s=t_fit, tare_from_slips=True))
     assert res.fit.names == ("mu",) and res.sensor.tare_N == pytest.approx(TARE, abs=2e3)
     mu, se = res.fit.value("mu"), res.fit.standard_error("mu")
     assert abs(mu - 0.25) < 3 * se + 1e-3, (mu, se)
-    # fitting the tare from pick-ups alone: honest (large) errors, mu and tare strongly correlated
-    both = replay(sig, ScenarioSpan(sc), ReplayOptions(fit_until_s=t_fit, tare_from_slips=False))
+    # auto: the tare is fitted with mu, from pick-ups alone (three stands, 80 m of depth): honest (large)
+    # errors, mu and tare strongly correlated, both within 3 s.e. of the truth
+    both = replay(sig, ScenarioSpan(sc), ReplayOptions(fit_until_s=t_fit))
+    assert both.fit.names == ("mu", "tare_N")
     assert both.fit.standard_error("mu") > 10 * se
-    assert abs(both.fit.value("mu") - 0.25) < 3 * both.fit.standard_error("mu")
+    for name, true in (("mu", 0.25), ("tare_N", TARE)):
+        assert abs(both.fit.value(name) - true) < 3 * both.fit.standard_error(name), name
     assert both.fit.summary()["correlations"]["mu/tare_N"] < -0.95
+    # one stand only (27 m of depth): the fit cannot determine the tare (s.e. > 5 %): auto reads it in the slips
+    one = replay(sig, ScenarioSpan(sc), ReplayOptions(fit_until_s=bounds[3]))
+    assert one.fit.names == ("mu",) and one.sensor.tare_N == pytest.approx(TARE, abs=2e3)
+    assert any("does not determine it" in n for n in one.notes), one.notes
     # pick-ups and slack-offs together: both separable, both recovered
     allfit = replay(sig, ScenarioSpan(sc), ReplayOptions(tare_from_slips=False))
     for name, true in (("mu", 0.25), ("tare_N", TARE)):
         assert abs(allfit.fit.value(name) - true) < 3 * allfit.fit.standard_error(name), name
+    assert allfit.fit.standard_error("tare_N") < 0.2 * both.fit.standard_error("tare_N")
     e = res.errors
     assert set(e["fit"]) == {"trip_out"} and {"trip_in", "rotate"} <= set(e["predict"])
     # held out: the error is the noise (3 kN) plus what the fitted parameters' uncertainty carries
@@ -214,18 +222,80 @@ def test_empty_block_drag_recovered_and_removes_the_friction_bias(j_well):
     early = sig.time_s <= t_fit
     assert (dirs[early] == -1).sum() >= 3 and (dirs[early] == 0).sum() >= 10
     assert (dirs[~early] == 1).sum() >= 3
-    res = replay(sig, ScenarioSpan(sc), ReplayOptions(fit_until_s=t_fit, empty_block="drag"))
+    res = replay(sig, ScenarioSpan(sc), ReplayOptions(fit_until_s=t_fit, empty_block="drag", tare_from_slips=True))
     eb = res.empty_block
     assert abs(eb.drag_N - drag) < 3 * eb.fit.standard_error("drag_N") + 1e-9, (eb.drag_N, eb.fit.standard_errors)
     assert res.sensor.drag_N == eb.drag_N
     mu, se = res.fit.value("mu"), res.fit.standard_error("mu")
     assert abs(mu - 0.25) < 3 * se + 1e-3, (mu, se)
     assert abs(res.errors["predict"]["trip_in"]["bias_N"]) < 10e3
-    # the deadline default (off) stays as it was: no drag, mu takes up the drag, the slack-offs read low
-    off = replay(sig, ScenarioSpan(sc), ReplayOptions(fit_until_s=t_fit))
+    # without the empty-block model: no drag, mu takes up the drag, the slack-offs read low
+    off = replay(sig, ScenarioSpan(sc), ReplayOptions(fit_until_s=t_fit, empty_block="off", tare_from_slips=True))
     assert off.sensor.drag_N == 0.0 and off.sensor.position == "deadline" and off.empty_block.fit is None
     assert off.fit.value("mu") > mu + 3 * se
     b_off = off.errors["predict"]["trip_in"]["bias_N"]
     assert -drag < b_off < -5e3 and abs(b_off) > abs(res.errors["predict"]["trip_in"]["bias_N"]) + 3e3, b_off
     s = res.summary()["empty_block"]
     assert s["mode"] == "drag" and s["stats"]["down"]["n"] >= 3 and s["stats_after_fit_until"]["up"]["n"] >= 3
+
+
+def _with_empty_block_sweeps(sig, bounds, seq, sensor, speeds=(0.3, 0.6, 0.9, 1.2), move_s=60.0, rest_s=40.0):
+    """Add a block-position record (1 s) to a synthetic run: on the hook the block moves with the string;
+    in the slips it travels down and up in turn at the cycled ``speeds`` (rest, move, rest, move, ...),
+    and the in-slips readings while it travels are the ``sensor``'s for the tare alone at that speed."""
+    from dataclasses import replace as dc_replace
+
+    t0, t_end = bounds[0], sig.time_s[-1] + 1.0
+    tb = np.arange(t0, t_end + 1.0, 1.0)
+    vb = np.zeros(tb.size)
+    ends = list(bounds[1:]) + [t_end + 1.0]
+    hk = sig.hookload_N.copy()
+    k_speed = 0
+    for k, (label, dur, v, *_rest) in enumerate(seq):
+        a, b = bounds[k], ends[k]
+        if label != "in_slips":
+            vb[(tb >= a) & (tb < b)] = v
+            continue
+        t, d = a + rest_s, -1.0
+        while t + move_s + rest_s <= b:
+            sp = speeds[k_speed % len(speeds)]
+            k_speed += 1
+            vb[(tb >= t) & (tb < t + move_s)] = d * sp
+            ms = (sig.time_s > t) & (sig.time_s < t + move_s)
+            hk[ms] += float(sensor.hookload(0.0, d, sp)) - sensor.tare_N
+            t, d = t + move_s + rest_s, -d
+    pb = 20.0 + np.concatenate([[0.0], np.cumsum(vb[:-1])])
+    return dc_replace(sig, hookload_N=hk, block_source=(tb, pb))
+
+
+def test_empty_block_speed_error_recovered_and_removes_the_slack_off_bias(j_well):
+    """Synthetic trip read by an indicator with a load-proportional, direction- and speed-dependent error
+    (the Volve pattern: +3 % hoisting at any speed, -(0.5 % + 7 % per m/s) lowering), on the string and
+    on the empty block alike.  Fitted on the pick-ups (0.3 m/s) with the tare read in the slips, the
+    default --empty-block auto ('speed': the logs have a block record) recovers the four coefficients
+    within 3 standard errors from the in-slips sweeps, mu within 3 s.e., and predicts the 0.5 m/s
+    slack-offs without bias; with 'off' the +3 % is read as friction and the slack-offs are predicted
+    high by about the 4 % the lowering error takes off the readings."""
+    from torquedrag.field.hookload_model import HookloadSensor
+
+    truth = HookloadSensor(tare_N=TARE, motion_up=(0.03, 0.0), motion_down=(-0.005, -0.07))
+    seq = tuple((lab, 480, *rest) if lab == "in_slips" else (lab, dur, *rest) for lab, dur, *rest in TRIPS)
+    sig, _, bounds = synthetic_run(j_well, seq=seq, mu=0.25, noise_N=3e3, seed=6, sensor=truth)
+    sig = _with_empty_block_sweeps(sig, bounds, seq, truth)
+    sc = td.load_scenario(j_well)
+    t_fit = bounds[7]
+    res = replay(sig, ScenarioSpan(sc), ReplayOptions(fit_until_s=t_fit, tare_from_slips=True))
+    eb = res.empty_block
+    assert eb.mode == "speed" and eb.stats["up"]["n"] >= 8 and eb.stats["down"]["n"] >= 8
+    for name, true in (("a_up", 0.03), ("b_up_s_per_m", 0.0), ("a_down", -0.005), ("b_down_s_per_m", -0.07)):
+        assert abs(eb.fit.value(name) - true) < 3 * eb.fit.standard_error(name) + 1e-4, (name, eb.fit.value(name))
+    assert res.sensor.motion_up == eb.motion_up and res.sensor.motion_down == eb.motion_down
+    mu, se = res.fit.value("mu"), res.fit.standard_error("mu")
+    assert abs(mu - 0.25) < 3 * se + 2e-3, (mu, se)
+    bias = res.errors["predict"]["trip_in"]["bias_N"]
+    assert abs(bias) < 8e3, bias
+    off = replay(sig, ScenarioSpan(sc), ReplayOptions(fit_until_s=t_fit, tare_from_slips=True, empty_block="off"))
+    assert off.fit.value("mu") > mu + 5 * se
+    b_off = off.errors["predict"]["trip_in"]["bias_N"]
+    assert b_off < -20e3 and abs(b_off) > 3 * abs(bias), (b_off, bias)
+    assert "speed" in res.summary()["empty_block"]["mode"]

@@ -81,7 +81,7 @@ def synthetic_run(scenario_path, *, seq=SEQUENCE, start_depth_m=None, noise_N=3e
                     label, dict(axial_velocity_m_per_s=abs(vv) or 1e-3, rpm=rpm))
                 r = td.solve(prep, operation=op, friction=mu, bit_depth_m=L, profiles=False, **kw)
                 F, Q = r.surface_axial_force_N, r.surface_torque_Nm
-            reading = F + TARE if sensor is None else float(sensor.hookload(F, np.sign(vv)))
+            reading = F + TARE if sensor is None else float(sensor.hookload(F, np.sign(vv), abs(vv)))
             t.append(time)
             depth.append(L)
             hook.append(reading + rng.normal(0, noise_N))

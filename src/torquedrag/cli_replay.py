@@ -9,7 +9,7 @@ import sys
 from .errors import InputError
 
 #: default of --empty-block (see README "Real data": what the Volve logs support)
-EMPTY_BLOCK_DEFAULT = "off"
+EMPTY_BLOCK_DEFAULT = "auto"
 
 _AT = re.compile(r"^(?P<path>.+?)@(?P<time>\d{4}-\d{2}-\d{2}T[0-9:.]+(?:Z|[+-]\d{2}:?\d{2})?)$")
 
@@ -36,9 +36,10 @@ def register(sub) -> None:
                    help="one factor (default), cased/open hole (needs hole.shoe_md_m), or one per operation "
                         "(pick-up, slack-off, rotating)")
     p.add_argument("--tare", default="auto", metavar="auto|fit|slips|N",
-                   help="travelling-equipment weight: auto (default: fitted when the fit window has two of pick-up, "
-                        "slack-off and rotating samples, else the in-slips median: from pick-ups alone friction and "
-                        "tare are not separable), fit, slips, or a value in N")
+                   help="travelling-equipment weight: auto (default: fitted with the friction -- it also absorbs the "
+                        "error of the assumed string weight -- unless the fit window cannot determine it, standard "
+                        "error above 5 %% of the in-slips median, then that median), fit, slips (the in-slips "
+                        "median), or a value in N")
     p.add_argument("--sheave-efficiency", type=float, default=1.0, metavar="E",
                    help="per-sheave efficiency of the block and tackle for the deadline sensor (default 1: ideal)")
     p.add_argument("--lines", type=int, default=10, metavar="N", help="lines strung between crown and block (default 10)")
@@ -46,11 +47,14 @@ def register(sub) -> None:
     p.add_argument("--sensor-position", choices=("deadline", "fastline"), default="deadline",
                    help="where the hookload sensor sits, for --sheave-efficiency / --fit-sheave: dead line (hoisting "
                         "reads low, lowering high; default) or fast line / drawworks side (the opposite)")
-    p.add_argument("--empty-block", choices=("off", "drag", "sheave"), default=EMPTY_BLOCK_DEFAULT,
+    p.add_argument("--empty-block", choices=("auto", "off", "drag", "sheave", "speed"),
+                   default=EMPTY_BLOCK_DEFAULT,
                    help="fit the weight indicator's direction-dependent error from the empty-block moves of the fit "
                         "window (string in the slips, block moving; needs a block position channel): drag = a "
                         "constant force against the block's motion (reads +D hoisting, -D lowering), sheave = a "
-                        "block-and-tackle sheave loss with the sensor position's sign fitted; off = none "
+                        "block-and-tackle sheave loss with the sensor position's sign fitted, speed = an error "
+                        "proportional to the load, per direction and linear in the block speed; off = none; "
+                        "auto = speed when the logs have a block position, else off "
                         f"(default {EMPTY_BLOCK_DEFAULT})")
     p.add_argument("--torque-offset", type=float, metavar="NM",
                    help="torque gauge zero [N.m] (default: median torque on the hook without rotation)")

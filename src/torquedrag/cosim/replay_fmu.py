@@ -129,7 +129,7 @@ def replay_through_fmu(res, fmu_dir=None) -> dict:
                 fmu.free()
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
-    hl = res.sensor.hookload(F, res.direction)
+    hl = res.sensor.hookload(F, res.direction, res.speed_m_per_s)
     groups = np.array(res.groups, dtype=object)
     rot = np.isin(groups, ["rotate", "drill", "ream"])
     tq = np.where(rot, res.sensor.torque(Q), np.nan)

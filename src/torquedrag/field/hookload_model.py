@@ -25,7 +25,13 @@ What the weight indicator reads is not the string's surface force:
 * the **empty-block** moves reveal these: while the string is in the slips the block travels with the
   travelling equipment alone (W = tare), so  reading - tare  moving up and down is the measurement error
   at the tare load, free of any string friction.  ``fit_empty_block`` fits either the drag D or a
-  signed sheave loss (fitted sign: deadline or fast-line) from those samples alone;
+  signed sheave loss (fitted sign: deadline or fast-line) from those samples alone, or
+* a **speed-dependent error** per direction, proportional to the load as line and sheave losses are:
+      W_read = factor x W x (1 + a_d + b_d |v|)     (d = hoisting / lowering, v = block speed [m/s])
+  fitted from the empty block at its different speeds (``fit_empty_block(mode="speed")``).  Luke &
+  Juvkam-Wold (1993) measured such speed- and direction-dependent deadline errors under dynamic
+  conditions; on the Volve jack-up the empty block reads about +3 % hoisting at any speed and
+  -(0.5 % + 5...7 % per m/s) lowering, on all three wells alike;
 * a **torque offset**: the reading at zero rotation (a drifting zero of the top-drive torque).
 
 ``fit_least_squares`` fits any subset of these with the friction factors: scipy ``least_squares`` on
@@ -81,7 +87,7 @@ def fastline_factors(sheave_efficiency: float, lines: int) -> tuple[float, float
 
 SENSOR_POSITIONS = ("deadline", "fastline")
 #: empty-block measurement-error models (``fit_empty_block``): none, a constant drag, a signed sheave loss
-EMPTY_BLOCK_MODES = ("off", "drag", "sheave")
+EMPTY_BLOCK_MODES = ("off", "drag", "sheave", "speed")
 
 
 def signed_sheave(loss: float) -> tuple[str, float]:
@@ -101,8 +107,16 @@ class HookloadSensor:
     torque_offset_Nm: float = 0.0
     position: str = "deadline"          # where the load cell sits: 'deadline' or 'fastline'
     drag_N: float = 0.0                 # travelling-equipment drag against the block's motion [N] (signed)
+    motion_up: tuple[float, float] = (0.0, 0.0)    # relative reading error hoisting: a [-], b [s/m] in a + b |v|
+    motion_down: tuple[float, float] = (0.0, 0.0)  # the same lowering
 
     def __post_init__(self):
+        for k in ("motion_up", "motion_down"):
+            v = tuple(float(x) for x in getattr(self, k))
+            if len(v) != 2 or not all(math.isfinite(x) for x in v) or not (-0.5 < v[0] < 0.5 and -0.5 < v[1] < 0.5):
+                raise InputError("hookload sensor", k, getattr(self, k), "expected (a, b) with |a|, |b [s/m]| < 0.5: the "
+                                 "relative reading error a + b |v| of a moving block")
+            object.__setattr__(self, k, v)
         if self.position not in SENSOR_POSITIONS:
             raise InputError("hookload sensor", "position", self.position, f"expected one of {', '.join(SENSOR_POSITIONS)}")
         for k in ("tare_N", "torque_offset_Nm", "drag_N"):
@@ -112,27 +126,31 @@ class HookloadSensor:
             raise InputError("hookload sensor", "tare_N", self.tare_N, "expected a travelling-equipment weight >= 0 N")
         deadline_factors(self.sheave_efficiency, self.lines)  # validates
 
-    def factor(self, direction) -> np.ndarray:
-        """Reading / true hook load for block directions (+1 hoisting, -1 lowering, 0 at rest)."""
+    def factor(self, direction, speed_m_per_s=None) -> np.ndarray:
+        """Reading / true hook load for block directions (+1 hoisting, -1 lowering, 0 at rest) and block
+        speeds [m/s] (only the speed-dependent error uses them; None = 0)."""
         up, down = self.factors()
-        d = np.asarray(direction)
-        return np.where(d > 0, up, np.where(d < 0, down, 1.0))
+        d = np.asarray(direction, dtype=float)
+        v = 0.0 if speed_m_per_s is None else np.abs(np.nan_to_num(np.asarray(speed_m_per_s, dtype=float)))
+        (au, bu), (ad, bd) = self.motion_up, self.motion_down
+        return np.where(d > 0, up * (1.0 + au + bu * v), np.where(d < 0, down * (1.0 + ad + bd * v), 1.0))
 
     def factors(self) -> tuple[float, float]:
         """(hoisting, lowering) reading / true load of the block and tackle at this sensor position."""
         f = deadline_factors if self.position == "deadline" else fastline_factors
         return f(self.sheave_efficiency, self.lines)
 
-    def hookload(self, surface_force_N, direction) -> np.ndarray:
-        """Indicated hookload [N] for the string's surface (effective) force and the block direction:
-        factor(d) x (F + tare) + d x drag."""
+    def hookload(self, surface_force_N, direction, speed_m_per_s=None) -> np.ndarray:
+        """Indicated hookload [N] for the string's surface (effective) force, the block direction and speed
+        [m/s]: factor(d, v) x (F + tare) + d x drag."""
         d = np.sign(np.asarray(direction, dtype=float))
-        return self.factor(direction) * (np.asarray(surface_force_N, dtype=float) + self.tare_N) + d * self.drag_N
+        return (self.factor(direction, speed_m_per_s) * (np.asarray(surface_force_N, dtype=float) + self.tare_N)
+                + d * self.drag_N)
 
-    def true_hookload(self, reading_N, direction) -> np.ndarray:
+    def true_hookload(self, reading_N, direction, speed_m_per_s=None) -> np.ndarray:
         """Inverse: the true hook load [N] below the sensor for a reading (string + tare)."""
         d = np.sign(np.asarray(direction, dtype=float))
-        return (np.asarray(reading_N, dtype=float) - d * self.drag_N) / self.factor(direction)
+        return (np.asarray(reading_N, dtype=float) - d * self.drag_N) / self.factor(direction, speed_m_per_s)
 
     def torque(self, surface_torque_Nm) -> np.ndarray:
         """Indicated torque [N.m]: model torque + the gauge's offset."""
@@ -142,7 +160,9 @@ class HookloadSensor:
         up, down = self.factors()
         return {"tare_N": self.tare_N, "position": self.position, "sheave_efficiency": self.sheave_efficiency,
                 "lines": self.lines, "drag_N": self.drag_N, "torque_offset_Nm": self.torque_offset_Nm,
-                "hoisting_factor": up, "lowering_factor": down}
+                "hoisting_factor": up, "lowering_factor": down,
+                "motion_error_hoisting": {"a": self.motion_up[0], "b_s_per_m": self.motion_up[1]},
+                "motion_error_lowering": {"a": self.motion_down[0], "b_s_per_m": self.motion_down[1]}}
 
 
 def estimate_torque_offset(torque_Nm, rotating, on_hook) -> float | None:
@@ -328,11 +348,14 @@ class EmptyBlockFit:
     position: str = "deadline"
     sheave_efficiency: float = 1.0
     drag_N: float = 0.0
+    motion_up: tuple[float, float] = (0.0, 0.0)
+    motion_down: tuple[float, float] = (0.0, 0.0)
     notes: tuple[str, ...] = ()
 
     def summary(self) -> dict:
         out = {"mode": self.mode, "tare_N": self.tare_N, "stats": self.stats, "position": self.position,
-               "sheave_efficiency": self.sheave_efficiency, "drag_N": self.drag_N, "notes": list(self.notes)}
+               "sheave_efficiency": self.sheave_efficiency, "drag_N": self.drag_N,
+               "motion_up": list(self.motion_up), "motion_down": list(self.motion_down), "notes": list(self.notes)}
         if self.fit is not None:
             out["fitted"] = {n: float(v) for n, v in zip(self.fit.names, self.fit.values)}
             out["standard_errors"] = {n: (float(s) if np.isfinite(s) else None)
@@ -354,7 +377,8 @@ def empty_block_stats(reading_N, direction) -> dict:
     return out
 
 
-def fit_empty_block(reading_N, direction, *, mode: str = "drag", lines: int = 10, min_moving: int = 5) -> EmptyBlockFit:
+def fit_empty_block(reading_N, direction, *, mode: str = "drag", lines: int = 10, min_moving: int = 5,
+                    speed_m_per_s=None, min_speed_spread_m_per_s: float = 0.1) -> EmptyBlockFit:
     """Fit the direction-dependent hookload error from empty-block samples (string in the slips).
 
     ``direction``: +1 block moving up at steady speed, -1 down, 0 at rest.  The tare is the median of the
@@ -364,7 +388,11 @@ def fit_empty_block(reading_N, direction, *, mode: str = "drag", lines: int = 10
     * ``drag``: reading = tare + d x D  (D > 0: the travelling equipment drags against its motion; the
       least-squares D is the mean of d x (reading - tare));
     * ``sheave``: reading = factor(d; position, e) x tare with a signed sheave loss (``signed_sheave``:
-      loss >= 0 a deadline sensor, < 0 a fast-line sensor), the sign fitted.
+      loss >= 0 a deadline sensor, < 0 a fast-line sensor), the sign fitted;
+    * ``speed``: reading = tare x (1 + a_d + b_d |v|) per direction d, from the block speeds
+      ``speed_m_per_s`` [m/s]; b_d is fitted only where the speeds of that direction spread by at least
+      ``min_speed_spread_m_per_s`` (standard deviation), a direction with fewer than ``min_moving``
+      samples keeps a = b = 0 (both said in the notes).
 
     From one load (the tare) both models fit the empty block equally well; they differ on the string
     (constant vs proportional to the load).  Standard errors: ``fit_least_squares`` (s^2 (J^T J)^-1).
@@ -373,8 +401,16 @@ def fit_empty_block(reading_N, direction, *, mode: str = "drag", lines: int = 10
         raise InputError("empty block", "mode", mode, f"expected one of {', '.join(EMPTY_BLOCK_MODES)}")
     h = np.asarray(reading_N, dtype=float)
     d = np.sign(np.asarray(direction, dtype=float))
-    ok = np.isfinite(h) & np.isfinite(d)
-    h, d = h[ok], d[ok]
+    if mode == "speed":
+        if speed_m_per_s is None:
+            raise InputError("empty block", "speed_m_per_s", None, "the 'speed' model needs the block speed of every sample")
+        sp = np.abs(np.asarray(speed_m_per_s, dtype=float))
+        if sp.shape != h.shape:
+            raise InputError("empty block", "speed_m_per_s", sp.shape, f"expected one speed per reading {h.shape}")
+    else:
+        sp = np.zeros(h.shape)
+    ok = np.isfinite(h) & np.isfinite(d) & (np.isfinite(sp) | (d == 0))
+    h, d, sp = h[ok], d[ok], np.nan_to_num(sp[ok])
     stats = empty_block_stats(h, d)
     if not (d == 0).any():
         raise InputError("empty block", "samples at rest", 0, "no in-slips sample with the block at rest to read the tare from")
@@ -385,7 +421,9 @@ def fit_empty_block(reading_N, direction, *, mode: str = "drag", lines: int = 10
     if n_mov < min_moving:
         return EmptyBlockFit(mode, tare, stats, None, notes=(
             f"only {n_mov} empty-block moving sample(s) (< {min_moving}): the {mode} model is not fitted",))
-    hm, dm = h[d != 0], d[d != 0]
+    hm, dm, vm = h[d != 0], d[d != 0], sp[d != 0]
+    if mode == "speed":
+        return _fit_speed_error(tare, stats, hm, dm, vm, min_moving, min_speed_spread_m_per_s)
     if mode == "drag":
         fit = fit_least_squares(lambda v: (tare + dm * v["drag_N"] - hm, np.empty(0)),
                                 [Parameter("drag_N", 0.0, -0.5 * tare, 0.5 * tare, max(0.01 * tare, 1e3))])
@@ -399,3 +437,35 @@ def fit_empty_block(reading_N, direction, *, mode: str = "drag", lines: int = 10
     fit = fit_least_squares(resid, [Parameter("sheave_loss", 0.0, -0.1, 0.1, 0.002)])
     pos, e = signed_sheave(fit.value("sheave_loss"))
     return EmptyBlockFit(mode, tare, stats, fit, position=pos, sheave_efficiency=e)
+
+
+def _fit_speed_error(tare, stats, hm, dm, vm, min_moving, min_spread) -> EmptyBlockFit:
+    """``fit_empty_block(mode="speed")``: reading = tare (1 + a_d + b_d |v|) per direction d."""
+    params, notes = [], []
+    for key, sgn in (("up", 1.0), ("down", -1.0)):
+        m = dm == sgn
+        word = "hoisting" if sgn > 0 else "lowering"
+        if m.sum() < min_moving:
+            notes.append(f"{word}: only {int(m.sum())} empty-block sample(s) (< {min_moving}): no {word} error fitted")
+            continue
+        params.append(Parameter(f"a_{key}", 0.0, -0.4, 0.4, 0.005))
+        if float(np.std(vm[m])) >= min_spread:
+            params.append(Parameter(f"b_{key}_s_per_m", 0.0, -0.4, 0.4, 0.005))
+        else:
+            notes.append(f"{word}: block speeds spread by {float(np.std(vm[m])):.2f} m/s (< {min_spread:g}): "
+                         "a constant error fitted, no speed term")
+    if not params:
+        return EmptyBlockFit("speed", tare, stats, None, notes=tuple(notes))
+
+    def coef(v, key):
+        return v.get(f"a_{key}", 0.0), v.get(f"b_{key}_s_per_m", 0.0)
+
+    def resid(v):
+        (au, bu), (ad, bd) = coef(v, "up"), coef(v, "down")
+        rel = np.where(dm > 0, au + bu * vm, ad + bd * vm)
+        return tare * (1.0 + rel) - hm, np.empty(0)
+
+    fit = fit_least_squares(resid, params)
+    vals = fit.as_dict()
+    return EmptyBlockFit("speed", tare, stats, fit, motion_up=coef(vals, "up"), motion_down=coef(vals, "down"),
+                         notes=tuple(notes))

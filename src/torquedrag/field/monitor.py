@@ -20,7 +20,7 @@ import numpy as np
 
 from ..errors import InputError
 from .hookload_model import HookloadSensor, Parameter, fit_least_squares
-from .replay import REPORT_GROUPS, _stats_table, format_utc
+from .replay import AUTO_TARE_MAX_SE, REPORT_GROUPS, _stats_table, format_utc
 
 MU_GRID = np.round(np.arange(0.0, 0.8001, 0.05), 10)
 
@@ -72,12 +72,13 @@ def monitor(res, *, band_sigma: float = 3.0, min_past: int | None = None) -> Mon
     entries = np.flatnonzero(slips[1:] & ~slips[:-1]) + 1
     stand = np.searchsorted(sig.time_s[entries], t, side="right")
     F_of = _surrogate(res)
+    W0 = F_of(0.0)[0]   # frictionless string weight per sample [N] (the tare's identifiability scale)
     direction = res.direction
+    speed = res.speed_m_per_s if res.speed_m_per_s is not None else np.zeros(len(direction))
     hm = res.measured_hookload_N
     # the tare is re-fitted with mu when the replay lets it (not fixed by the user) and the past samples
     # hold two kinds of motion (pick-up / slack-off / rotating); else the in-slips median so far
     may_fit_tare = res.options.tare_N is None and res.options.tare_from_slips is not True
-    groups_arr = np.array(res.groups, dtype=object)
     sens0 = res.sensor
     mu_prior = float(np.mean(res.spans[0].scenario.hole.friction.mu))
     min_past = 3 if min_past is None else int(min_past)
@@ -95,13 +96,12 @@ def monitor(res, *, band_sigma: float = 3.0, min_past: int | None = None) -> Mon
         # the prior tare: the in-slips median so far
         sl = slip_hk[(sig.time_s < t0) & np.isfinite(slip_hk)]
         tare_prior = float(np.median(sl)) if sl.size else sens0.tare_N
-        kinds = {g for g in groups_arr[past] if g in ("trip_out", "trip_in", "rotate")}
-        fit_tare = may_fit_tare and len(kinds) >= 2
+        fit_tare = may_fit_tare
 
         def reading(values, idx):
             F, _ = F_of(values["mu"])
             s_ = replace(sens0, tare_N=float(values.get("tare_N", tare_prior)))
-            return s_.hookload(F[idx], direction[idx])
+            return s_.hookload(F[idx], direction[idx], speed[idx])
 
         entry = {"stand": int(s), "from": format_utc(t0), "n_past": int(past.size)}
         if past.size < min_past:
@@ -114,6 +114,10 @@ def monitor(res, *, band_sigma: float = 3.0, min_past: int | None = None) -> Mon
             if fit_tare:
                 params.append(Parameter("tare_N", max(tare_prior, 0.0), 0.0, max(5 * tare_prior, 5e6), 1e4))
             fr = fit_least_squares(lambda v: (reading(v, past) - hm[past], np.empty(0)), params)
+            if fit_tare and not (math.isfinite(fr.standard_error("tare_N"))
+                                 and fr.standard_error("tare_N") <= AUTO_TARE_MAX_SE * float(np.median(W0[past]))):
+                fit_tare = False   # as the replay: the past does not determine the tare yet
+                fr = fit_least_squares(lambda v: (reading(v, past) - hm[past], np.empty(0)), params[:1])
             vals = fr.as_dict()
             sigma, cov = fr.sigma_hookload_N, fr.covariance
             se_mu = fr.standard_error("mu")
@@ -126,7 +130,7 @@ def monitor(res, *, band_sigma: float = 3.0, min_past: int | None = None) -> Mon
         if sigma is not None and cov is not None and np.isfinite(cov).all():
             # gradient of the reading: d/dmu through the spline, d/dtare = sensor factor
             _, dF = F_of(vals["mu"])
-            fac = sens0.factor(direction[rows])
+            fac = sens0.factor(direction[rows], speed[rows])
             g = [fac * dF[rows]]
             if fit_tare:
                 g.append(fac)

@@ -37,6 +37,12 @@ __all__ = ["ScenarioSpan", "ReplayOptions", "ReplayResult", "signals_from_logs",
 MIN_BIT_DEPTH_m = 10.0
 REPORT_GROUPS = ("trip_out", "trip_in", "ream", "rotate", "drill")
 FRICTION_MODES = ("one", "cased_open", "by_operation")
+#: --tare auto: the tare is fitted with the friction -- it then stands for the travelling equipment *and* the
+#: error of the assumed string weight (tubular data rarely give a weight per length: plain body or borrowed,
+#: typically 5 % off or more) -- and kept when its standard error is at most this fraction of the buoyed
+#: string weight at the fit samples (the data then know the hanging weight better than the assumption);
+#: else the in-slips median
+AUTO_TARE_MAX_SE = 0.05
 #: block direction seen by the deadline sensor, per state group
 DIRECTION = {"trip_out": HOISTING, "trip_in": LOWERING, "ream": None, "rotate": STATIC, "drill": LOWERING}
 #: friction key per group for friction = 'by_operation'
@@ -59,13 +65,14 @@ class ReplayOptions:
     fit_until_s: float | None = None
     friction: str = "one"
     tare_N: float | None = None            # fixed tare; None: see tare_from_slips
-    tare_from_slips: bool | None = None    # True: the in-slips median; False: fitted; None (auto): fitted when the
-                                           # fit window has two of pick-up / slack-off / rotating, else in-slips
+    tare_from_slips: bool | None = None    # True: the in-slips median; False: fitted; None (auto): fitted, the
+                                           # in-slips median when the fit window cannot determine it
     sheave_efficiency: float = 1.0
     lines: int = 10
     fit_sheave: bool = False
     sensor_position: str = "deadline"      # 'deadline' | 'fastline' (with sheave_efficiency / fit_sheave)
-    empty_block: str = "off"               # 'off' | 'drag' | 'sheave': fit the direction-dependent error from the
+    empty_block: str = "auto"              # 'auto' (= 'speed' with a block record, else 'off') | 'off' | 'drag' |
+                                           # 'sheave' | 'speed': fit the direction-dependent error from the
                                            # empty-block moves (string in slips) of the fit window
     torque_offset_Nm: float | None = None  # fixed; None: the non-rotating on-hook median
     use_torque: bool = True
@@ -78,9 +85,10 @@ class ReplayOptions:
         if self.friction not in FRICTION_MODES:
             raise InputError("replay", "friction", self.friction, f"expected one of {', '.join(FRICTION_MODES)}")
         HookloadSensor(sheave_efficiency=self.sheave_efficiency, lines=self.lines, position=self.sensor_position)
-        if self.empty_block not in EMPTY_BLOCK_MODES:
-            raise InputError("replay", "empty_block", self.empty_block, f"expected one of {', '.join(EMPTY_BLOCK_MODES)}")
-        if self.empty_block == "sheave" and (self.fit_sheave or self.sheave_efficiency != 1.0):
+        if self.empty_block not in ("auto",) + EMPTY_BLOCK_MODES:
+            raise InputError("replay", "empty_block", self.empty_block,
+                             f"expected one of auto, {', '.join(EMPTY_BLOCK_MODES)}")
+        if self.empty_block in ("sheave", "speed", "auto") and (self.fit_sheave or self.sheave_efficiency != 1.0):
             raise InputError("replay", "empty_block", self.empty_block, "the empty-block 'sheave' model fits the sheave "
                              "efficiency and the sensor position itself: drop --fit-sheave / --sheave-efficiency")
 
@@ -365,6 +373,7 @@ class ReplayResult:
     solves: int = 0
     model: "SampleModel | None" = None
     direction: np.ndarray | None = None
+    speed_m_per_s: np.ndarray | None = None  # |string velocity| per modelled sample (the sensor's speed term)
     empty_block: EmptyBlockFit | None = None
     empty_block_predict_stats: dict | None = None   # the same statistics after fit_until (report only, not fitted)
 
@@ -469,6 +478,7 @@ def replay(logs_or_signals, spans: Sequence[ScenarioSpan] | Scenario, options: R
                         sig.weight_on_bit_N[idx] if sig.weight_on_bit_N is not None else np.zeros(len(idx)),
                         opts.friction, opts.model, opts.thresholds)
     model._dir = np.sign(v)
+    speed = np.abs(v)   # string speed = block speed on the hook [m/s]
     hm = sig.hookload_N[idx]
     qm = sig.surface_torque_Nm[idx] if sig.surface_torque_Nm is not None else np.full(len(idx), np.nan)
     rot_group = np.isin(np.array(groups, dtype=object), ["rotate", "drill", "ream"])
@@ -496,13 +506,12 @@ def replay(logs_or_signals, spans: Sequence[ScenarioSpan] | Scenario, options: R
     mu0 = min(max(mu0, 0.05), 0.6)
     params = [Parameter(n, mu0, 0.0, 1.0, 0.05) for n in fnames]
     from_slips = opts.tare_from_slips
-    if from_slips is None and opts.tare_N is None:
-        kinds = {g for g in fit_groups if g in ("trip_out", "trip_in", "rotate")}
-        from_slips = len(kinds) < 2 and tare_slips is not None
-        if from_slips:
-            notes.append(f"tare fixed at the in-slips median ({tare_slips / 1e3:.1f} kN): the fit window has only "
-                         f"{', '.join(sorted(kinds)) or 'no'} samples, from which friction and tare are not separable "
-                         "(--tare fit to fit it anyway)")
+    auto_tare = from_slips is None and opts.tare_N is None
+    if auto_tare:
+        # fitted: the tare absorbs the error of the assumed string weight (no weight per length in most
+        # tubular data, buoyancy, indicator gain) as well as the block's; the in-slips reading measures the
+        # block alone.  Fallback below when the fit window cannot determine it.
+        from_slips = False
     fixed_tare = opts.tare_N if opts.tare_N is not None else (tare_slips if from_slips else None)
     if from_slips and tare_slips is None:
         raise InputError("replay", "tare", "slips", "no in-slips sample to read the tare from; fit it or give --tare")
@@ -512,14 +521,17 @@ def replay(logs_or_signals, spans: Sequence[ScenarioSpan] | Scenario, options: R
     if opts.fit_sheave:
         params.append(Parameter("sheave_efficiency", 0.99, 0.85, 1.0, 0.005))
     # the empty block: string in the slips, block moving at steady speed or at rest (fit window only)
-    eb_dir = empty_block_direction(sig, track.mask("in_slips", steady=False))
+    eb_dir, eb_speed = empty_block_direction(sig, track.mask("in_slips", steady=False), return_speed=True)
     in_fit_all = np.ones(len(sig), bool) if opts.fit_until_s is None else sig.time_s <= opts.fit_until_s
-    in_win = in_fit_all & (k_all >= 0) & np.isfinite(eb_dir)
+    in_win = in_fit_all & np.isfinite(eb_dir)   # the sensor is the rig's: all its empty-block moves, scenario or not
     eb = None
     eb_pred = None
-    if sig.block_source is not None and in_win.any() and (eb_dir[in_win] == 0).any():
-        eb = fit_empty_block(sig.hookload_N[in_win], eb_dir[in_win], mode=opts.empty_block, lines=opts.lines)
-        after = ~in_fit_all & (k_all >= 0) & np.isfinite(eb_dir)
+    have_eb = sig.block_source is not None and in_win.any() and bool((eb_dir[in_win] == 0).any())
+    eb_mode = opts.empty_block if opts.empty_block != "auto" else ("speed" if have_eb else "off")
+    if have_eb:
+        eb = fit_empty_block(sig.hookload_N[in_win], eb_dir[in_win], mode=eb_mode, lines=opts.lines,
+                             speed_m_per_s=eb_speed[in_win])
+        after = ~in_fit_all & np.isfinite(eb_dir)
         eb_pred = empty_block_stats(sig.hookload_N[after], eb_dir[after]) if after.any() else None
         st = eb.stats
         def _d(k):
@@ -527,25 +539,40 @@ def replay(logs_or_signals, spans: Sequence[ScenarioSpan] | Scenario, options: R
             return "-" if not x["n"] or x["mean_N"] is None else f"{(x['mean_N'] - eb.tare_N) / 1e3:+.1f} kN (n {x['n']})"
         notes.append(f"empty block in the fit window (reading - at-rest median {eb.tare_N / 1e3:.1f} kN): moving up "
                      f"{_d('up')}, down {_d('down')}"
-                     + ("; not applied (--empty-block drag|sheave to fit and apply it)" if opts.empty_block == "off" else ""))
+                     + ("; not applied (--empty-block drag|sheave|speed to fit and apply it)" if eb_mode == "off" else ""))
         notes.extend(eb.notes)
-    elif opts.empty_block != "off":
-        raise InputError("replay", "empty_block", opts.empty_block, "no in-slips sample with a block position in the fit "
+    elif eb_mode != "off":
+        raise InputError("replay", "empty_block", eb_mode, "no in-slips sample with a block position in the fit "
                          "window (the logs need a block position channel, e.g. BPOS): use --empty-block off")
     eb_used = eb is not None and eb.fit is not None
-    pos0 = eb.position if eb_used and opts.empty_block == "sheave" else opts.sensor_position
-    e0 = eb.sheave_efficiency if eb_used and opts.empty_block == "sheave" else opts.sheave_efficiency
+    pos0 = eb.position if eb_used and eb_mode == "sheave" else opts.sensor_position
+    e0 = eb.sheave_efficiency if eb_used and eb_mode == "sheave" else opts.sheave_efficiency
     drag0 = eb.drag_N if eb_used else 0.0
+    motion = (eb.motion_up, eb.motion_down) if eb_used and eb_mode == "speed" else ((0.0, 0.0), (0.0, 0.0))
     if eb_used:
         se = eb.fit.standard_errors[0]
-        notes.append(f"empty-block model '{opts.empty_block}' fitted on the fit window's empty-block moves: "
-                     + (f"drag {drag0 / 1e3:+.1f} +- {se / 1e3:.1f} kN" if opts.empty_block == "drag" else
-                        f"{pos0} sensor, sheave efficiency {e0:.4f} +- {se:.4f}"))
+        if eb_mode == "speed":
+            def _term(key, word):
+                if f"a_{key}" not in eb.fit.names:
+                    return f"{word} none"
+                a, sa = eb.fit.value(f"a_{key}"), eb.fit.standard_error(f"a_{key}")
+                txt = f"{word} {100 * a:+.2f} +- {100 * sa:.2f} %"
+                if f"b_{key}_s_per_m" in eb.fit.names:
+                    b, sb = eb.fit.value(f"b_{key}_s_per_m"), eb.fit.standard_error(f"b_{key}_s_per_m")
+                    txt += f" {100 * b:+.2f} +- {100 * sb:.2f} % per m/s"
+                return txt
+            notes.append("empty-block model 'speed' fitted on the fit window's empty-block moves (reading error "
+                         f"relative to the load): {_term('up', 'hoisting')}; {_term('down', 'lowering')}")
+        else:
+            notes.append(f"empty-block model '{eb_mode}' fitted on the fit window's empty-block moves: "
+                         + (f"drag {drag0 / 1e3:+.1f} +- {se / 1e3:.1f} kN" if eb_mode == "drag" else
+                            f"{pos0} sensor, sheave efficiency {e0:.4f} +- {se:.4f}"))
 
     def sensor_for(values) -> HookloadSensor:
         return HookloadSensor(tare_N=float(values.get("tare_N", fixed_tare if fixed_tare is not None else 0.0)),
                               sheave_efficiency=float(values.get("sheave_efficiency", e0)),
-                              lines=opts.lines, torque_offset_Nm=q_off, position=pos0, drag_N=drag0)
+                              lines=opts.lines, torque_offset_Nm=q_off, position=pos0, drag_N=drag0,
+                              motion_up=motion[0], motion_down=motion[1])
 
     fm_h = fit_mask & np.isfinite(hm)
     fm_q = fit_mask & use_q
@@ -553,7 +580,7 @@ def replay(logs_or_signals, spans: Sequence[ScenarioSpan] | Scenario, options: R
     def residuals(values):
         F, Q = model(values)
         s = sensor_for(values)
-        rh = (s.hookload(F, direction) - hm)[fm_h]
+        rh = (s.hookload(F, direction, speed) - hm)[fm_h]
         rq = (s.torque(Q) - qm)[fm_q]
         return rh, rq
 
@@ -561,12 +588,24 @@ def replay(logs_or_signals, spans: Sequence[ScenarioSpan] | Scenario, options: R
         raise InputError("replay", "fit window", 0, "no steady sample before --fit-until to fit from; move --fit-until later")
     try:
         fit = fit_least_squares(residuals, params)
+        if auto_tare and tare_slips is not None and "tare_N" in fit.names:
+            se_t = fit.standard_error("tare_N")
+            w_fit = weight[idx][fit_mask]
+            w_fit = float(np.median(w_fit[np.isfinite(w_fit)])) if np.isfinite(w_fit).any() else tare_slips
+            if not (math.isfinite(se_t) and se_t <= AUTO_TARE_MAX_SE * w_fit):
+                notes.append(f"tare fixed at the in-slips median ({tare_slips / 1e3:.1f} kN): the fit window does not "
+                             f"determine it (fitted {fit.value('tare_N') / 1e3:.1f} +- {se_t / 1e3:.1f} kN, more than "
+                             f"{100 * AUTO_TARE_MAX_SE:g} % of the {w_fit / 1e3:.0f} kN string weight: no better than "
+                             "an assumed weight; e.g. samples over a short depth range)")
+                fixed_tare = tare_slips
+                params = [p for p in params if p.name != "tare_N"]
+                fit = fit_least_squares(residuals, params)
     except SolverError as e:
         raise SolverError(f"replay fit: {e}") from None
     values = {**{p.name: p.start for p in params}, **fit.as_dict()}
     sensor = sensor_for(values)
     F, Q = model(values)
-    hl = sensor.hookload(F, direction)
+    hl = sensor.hookload(F, direction, speed)
     tq = np.where(rot_group, sensor.torque(Q), np.nan)
     friction = {n: float(values[n]) for n in fnames}
     errors = _stats_table(groups, fit_mask, predict_mask, hm, hl)
@@ -583,7 +622,7 @@ def replay(logs_or_signals, spans: Sequence[ScenarioSpan] | Scenario, options: R
                         fit_mask=fit_mask, predict_mask=predict_mask, surface_force_N=F, modelled_hookload_N=hl,
                         modelled_torque_Nm=tq, measured_hookload_N=hm, measured_torque_Nm=qm, trip_expected_N=exp,
                         errors=errors, errors_torque=errors_q, errors_trip_expected=errors_exp, notes=tuple(notes),
-                        solves=model.solves, model=model, direction=direction, empty_block=eb,
+                        solves=model.solves, model=model, direction=direction, speed_m_per_s=speed, empty_block=eb,
                         empty_block_predict_stats=eb_pred)
 
 
@@ -624,7 +663,10 @@ def broomstick_lines(res: ReplayResult, mus: Sequence[float] = (0.1, 0.2, 0.3, 0
         fitted_mu = {op: res.friction.get("mu", res.friction.get({"trip_out": "mu_trip_out", "trip_in": "mu_trip_in",
                                                                     "rotate": "mu_rotate"}[op]))
                      for op in dirs}
+        g_span = np.array(res.groups, dtype=object)[m]
         for op, direction in dirs.items():
+            sp_op = res.speed_m_per_s[m][g_span == op] if res.speed_m_per_s is not None else np.empty(0)
+            v_line = float(np.median(sp_op)) if sp_op.size else 0.3   # the sensor's speed term at the typical speed
             cases = [(float(mu), False) for mu in mus]
             fm = fitted_mu[op]
             if fm is not None:
@@ -645,7 +687,7 @@ def broomstick_lines(res: ReplayResult, mus: Sequence[float] = (0.1, 0.2, 0.3, 0
                     r = solve(p2, operation=op, friction=mu_arg, model=res.options.model, bit_depth_m=float(dd),
                               profiles=False, **kw)
                     hl[j], tq[j] = r.surface_axial_force_N, r.surface_torque_Nm
-                out.append(BroomLine(k, op, mu, is_fit, grid, sensor.hookload(hl, direction), sensor.torque(tq)))
+                out.append(BroomLine(k, op, mu, is_fit, grid, sensor.hookload(hl, direction, v_line), sensor.torque(tq)))
     return out
 
 

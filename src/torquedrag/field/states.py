@@ -171,18 +171,20 @@ def _window_speeds(sig: RigSignals, settle_s: float, after_s: float):
 
 def empty_block_direction(sig: RigSignals, in_slips: np.ndarray, *, half_window_s: float = 5.0,
                           v_min_m_per_s: float = 0.1, steady_ratio: float = 0.5,
-                          rest_m_per_s: float = 0.01) -> np.ndarray:
+                          rest_m_per_s: float = 0.01, return_speed: bool = False):
     """Block direction of the in-slips samples from the block position: +1 moving up, -1 down (steady over
     [t - H, t] and [t, t + H], both faster than ``v_min``, the slower at least (1 - ratio) of the faster),
     0 at rest (both slower than ``rest``), NaN otherwise (accelerating, not in the slips, no block record).
 
     With the string in the slips the block carries only the travelling equipment: these samples show the
     weight indicator's direction-dependent error at the tare load (``hookload_model.fit_empty_block``).
+    ``return_speed``: also the block speed [m/s] (mean of the two windows; 0 at rest, NaN elsewhere).
     """
     n = len(sig)
     out = np.full(n, np.nan)
+    speed = np.full(n, np.nan)
     if sig.block_source is None:
-        return out
+        return (out, speed) if return_speed else out
     tb, pb = sig.block_source
     t = sig.time_s
 
@@ -199,7 +201,9 @@ def empty_block_direction(sig: RigSignals, in_slips: np.ndarray, *, half_window_
         rest = hi < rest_m_per_s
     out[slips & steady] = np.sign(va)[slips & steady]
     out[slips & rest] = 0.0
-    return out
+    speed[slips & steady] = np.abs(0.5 * (va + vb))[slips & steady]
+    speed[slips & rest] = 0.0
+    return (out, speed) if return_speed else out
 
 
 def estimate_tare_from_slips(hookload_N: np.ndarray, in_slips: np.ndarray) -> float | None:

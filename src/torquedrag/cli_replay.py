@@ -139,12 +139,23 @@ def _print_table(summary: dict) -> None:
             q = summary["errors_torque"][phase].get(st)
             if q:
                 out.write(f"{'':8s} {'':9s} torque n {q['n']} rms {q['rms_N']:.0f} N.m\n")
-    for k in ("online", "fmu"):
-        if summary.get(k):
-            out.write(f"{k}: " + json.dumps({kk: vv for kk, vv in summary[k].items() if kk in ("errors", "max_rel_diff_hookload", "flags")})[:2000] + "\n")
+    on = summary.get("online")
+    if on:
+        for st, e in on["errors"].items():
+            out.write(f"online   {st:9s} hookload  n {_fmt(e)}\n")
+        out.write(f"online   {len(on.get('flags', []))} reading(s) flagged outside the band\n")
+    fm = summary.get("fmu")
+    if fm:
+        for phase in ("fit", "predict"):
+            for st, e in fm["errors"][phase].items():
+                out.write(f"fmu {phase:4s} {st:9s} hookload  n {_fmt(e)}\n")
+        out.write(f"fmu      largest relative difference from the library: {fm['max_rel_diff_hookload']:.2e}\n")
     sen = summary["sensor"]
+    mu_, md_ = sen["motion_error_hoisting"], sen["motion_error_lowering"]
     out.write(f"sensor: {sen['position']}, sheave efficiency {sen['sheave_efficiency']:.4g} (hoisting x "
               f"{sen['hoisting_factor']:.4f}, lowering x {sen['lowering_factor']:.4f}), drag {sen['drag_N'] / 1e3:+.1f} kN, "
+              f"speed error hoisting {100 * mu_['a']:+.2f} % {100 * mu_['b_s_per_m']:+.2f} %/(m/s), lowering "
+              f"{100 * md_['a']:+.2f} % {100 * md_['b_s_per_m']:+.2f} %/(m/s); "
               f"empty-block model: {(summary.get('empty_block') or {}).get('mode', 'off')}\n")
     for n in summary["notes"]:
         out.write(f"note: {n}\n")

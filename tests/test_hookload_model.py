@@ -254,3 +254,25 @@ def test_empty_block_speed_error_recovered_with_honest_errors():
     assert any("hoisting: only 3" in n for n in f2.notes) and any("constant error" in n for n in f2.notes)
     with pytest.raises(InputError, match="speed_m_per_s"):
         fit_empty_block(h2, d2, mode="speed")
+
+
+def test_gaussian_prior_gives_the_conjugate_posterior():
+    """A constant c from n readings (noise sigma) with the prior c ~ N(m, s0): the fit returns the
+    conjugate-normal posterior (Gelman et al. 2013, Sect. 2.5), mean (sum y / sigma^2 + m / s0^2) /
+    (n / sigma^2 + 1 / s0^2) and variance 1 / (n / sigma^2 + 1 / s0^2), at the sigma it estimates."""
+    rng = np.random.default_rng(8)
+    y = 650e3 + rng.normal(0, 20e3, 12)
+    m, s0 = 600e3, 10e3
+    f = fit_least_squares(lambda v: (np.full(y.size, v["c"]) - y, np.empty(0)),
+                          [Parameter("c", 600e3, 0.0, 2e6, 1e4)], priors={"c": (m, s0)})
+    sig = f.sigma_hookload_N
+    prec = y.size / sig ** 2 + 1 / s0 ** 2
+    # to the reweighting tolerance (sigma settles to 1e-3)
+    assert f.value("c") == pytest.approx((y.sum() / sig ** 2 + m / s0 ** 2) / prec, rel=1e-4)
+    assert f.standard_error("c") == pytest.approx(math.sqrt(1 / prec), rel=1e-3)
+    assert m < f.value("c") < y.mean()
+    flat = fit_least_squares(lambda v: (np.full(y.size, v["c"]) - y, np.empty(0)), [Parameter("c", 600e3, 0.0, 2e6, 1e4)])
+    assert flat.value("c") == pytest.approx(y.mean(), rel=1e-9)
+    with pytest.raises(InputError, match="not fitted"):
+        fit_least_squares(lambda v: (np.full(y.size, v["c"]) - y, np.empty(0)), [Parameter("c", 6e5, 0, 2e6, 1e4)],
+                          priors={"tare_N": (1.0, 1.0)})

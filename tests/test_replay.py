@@ -62,18 +62,26 @@ def test_replay_recovers_friction_and_tare_and_predicts_held_out(j_well):
     assert res.fit.names == ("mu",) and res.sensor.tare_N == pytest.approx(TARE, abs=2e3)
     mu, se = res.fit.value("mu"), res.fit.standard_error("mu")
     assert abs(mu - 0.25) < 3 * se + 1e-3, (mu, se)
-    # auto: the tare is fitted with mu, from pick-ups alone (three stands, 80 m of depth): honest (large)
-    # errors, mu and tare strongly correlated, both within 3 s.e. of the truth
-    both = replay(sig, ScenarioSpan(sc), ReplayOptions(fit_until_s=t_fit))
+    # the tare fitted with mu from pick-ups alone (three stands, 80 m of depth), no prior (--tare fit):
+    # honest (large) errors, mu and tare strongly correlated, both within 3 s.e. of the truth
+    both = replay(sig, ScenarioSpan(sc), ReplayOptions(fit_until_s=t_fit, tare_from_slips=False))
     assert both.fit.names == ("mu", "tare_N")
     assert both.fit.standard_error("mu") > 10 * se
     for name, true in (("mu", 0.25), ("tare_N", TARE)):
         assert abs(both.fit.value(name) - true) < 3 * both.fit.standard_error(name), name
     assert both.fit.summary()["correlations"]["mu/tare_N"] < -0.95
-    # one stand only (27 m of depth): the fit cannot determine the tare (s.e. > 5 %): auto reads it in the slips
+    # auto: the same with the in-slips median as the tare's prior (5 % of the ~500 kN string weight): the
+    # posterior lies between the two and is tighter than either; one stand only (27 m of depth) adds
+    # almost nothing to the prior
+    auto = replay(sig, ScenarioSpan(sc), ReplayOptions(fit_until_s=t_fit))
+    t_a, se_a = auto.fit.value("tare_N"), auto.fit.standard_error("tare_N")
+    t_s, t_f = res.sensor.tare_N, both.fit.value("tare_N")
+    assert min(t_s, t_f) < t_a < max(t_s, t_f) and abs(t_a - TARE) < 3 * se_a
+    sd_prior = float(next(n for n in auto.notes if "its prior" in n).split("its prior, +- ")[1].split(" kN")[0]) * 1e3
+    assert se_a < min(sd_prior, both.fit.standard_error("tare_N"))
     one = replay(sig, ScenarioSpan(sc), ReplayOptions(fit_until_s=bounds[3]))
-    assert one.fit.names == ("mu",) and one.sensor.tare_N == pytest.approx(TARE, abs=2e3)
-    assert any("does not determine it" in n for n in one.notes), one.notes
+    assert one.fit.value("tare_N") == pytest.approx(t_s, abs=0.3 * sd_prior)
+    assert one.fit.standard_error("tare_N") > 0.8 * sd_prior
     # pick-ups and slack-offs together: both separable, both recovered
     allfit = replay(sig, ScenarioSpan(sc), ReplayOptions(tare_from_slips=False))
     for name, true in (("mu", 0.25), ("tare_N", TARE)):

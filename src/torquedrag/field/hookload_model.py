@@ -131,9 +131,24 @@ class HookloadSensor:
         speeds [m/s] (only the speed-dependent error uses them; None = 0)."""
         up, down = self.factors()
         d = np.asarray(direction, dtype=float)
-        v = 0.0 if speed_m_per_s is None else np.abs(np.nan_to_num(np.asarray(speed_m_per_s, dtype=float)))
+        v = 0.0 if speed_m_per_s is None else np.abs(np.asarray(speed_m_per_s, dtype=float))  # NaN stays NaN
         (au, bu), (ad, bd) = self.motion_up, self.motion_down
-        return np.where(d > 0, up * (1.0 + au + bu * v), np.where(d < 0, down * (1.0 + ad + bd * v), 1.0))
+        with np.errstate(invalid="ignore"):
+            return np.where(d > 0, up * (1.0 + au + bu * v), np.where(d < 0, down * (1.0 + ad + bd * v), 1.0))
+
+    def motion_gradient(self, surface_force_N, direction, speed_m_per_s, names) -> np.ndarray:
+        """d reading / d coefficient [N per unit] for the speed-error coefficients ``names`` (``a_up``,
+        ``b_up_s_per_m``, ``a_down``, ``b_down_s_per_m``): one row per sample."""
+        up, down = self.factors()
+        d = np.sign(np.asarray(direction, dtype=float))
+        v = np.abs(np.asarray(speed_m_per_s, dtype=float))
+        base = np.where(d > 0, up, np.where(d < 0, down, 0.0)) * (np.asarray(surface_force_N, dtype=float) + self.tare_N)
+        cols = []
+        for nm in names:
+            key, is_b = ("up" if "_up" in nm else "down"), nm.startswith("b_")
+            on = (d > 0) if key == "up" else (d < 0)
+            cols.append(np.where(on, base * (v if is_b else 1.0), 0.0))
+        return np.array(cols).T
 
     def factors(self) -> tuple[float, float]:
         """(hoisting, lowering) reading / true load of the block and tackle at this sensor position."""
@@ -237,12 +252,17 @@ class FitResult:
 
 
 def fit_least_squares(residuals: Callable[[Mapping[str, float]], tuple[np.ndarray, np.ndarray]],
-                      params: Sequence[Parameter], *, max_reweights: int = 8) -> FitResult:
+                      params: Sequence[Parameter], *, max_reweights: int = 8,
+                      priors: Mapping[str, tuple[float, float]] | None = None) -> FitResult:
     """Fit ``params`` so that ``residuals(values) -> (hookload_residuals_N, torque_residuals_Nm)`` is least.
 
     The two channels are weighted by their own uncertainty, re-estimated from the residual variance
     until it settles (each channel charged its share of the p degrees of freedom).  Standard errors:
     central-difference Jacobian of the scaled residuals, cov = s^2 (J^T J)^-1.
+
+    ``priors``: parameter name -> (mean, standard deviation) of a Gaussian prior, added as the residual
+    (x - mean) / sd (maximum a posteriori; the covariance is then the posterior's, Gelman et al.,
+    *Bayesian Data Analysis*, 2013, Sect. 4.1 -- the Laplace approximation; a ridge/Tikhonov term).
     """
     from scipy.optimize import least_squares
 
@@ -259,6 +279,13 @@ def fit_least_squares(residuals: Callable[[Mapping[str, float]], tuple[np.ndarra
         rh, rq = residuals(dict(zip(names, (float(v) for v in x))))
         return np.asarray(rh, dtype=float), np.asarray(rq, dtype=float)
 
+    pri = []
+    for pname, (pm, psd) in dict(priors or {}).items():
+        if pname not in names:
+            raise InputError("fit", "priors", pname, f"a prior for a parameter that is not fitted ({', '.join(names)})")
+        if not (math.isfinite(pm) and math.isfinite(psd) and psd > 0):
+            raise InputError("fit", f"prior of {pname}", (pm, psd), "expected a finite mean and a standard deviation > 0")
+        pri.append((names.index(pname), float(pm), float(psd)))
     rh0, rq0 = raw(x0)
     n_h, n_q = len(rh0), len(rq0)
     n = n_h + n_q
@@ -279,6 +306,8 @@ def fit_least_squares(residuals: Callable[[Mapping[str, float]], tuple[np.ndarra
             parts.append(rh / sh)
         if n_q:
             parts.append(rq / sq)
+        if pri:
+            parts.append(np.array([(x[i] - pm) / psd for i, pm, psd in pri]))
         out = np.concatenate(parts)
         return np.where(np.isfinite(out), out, 1e6)
 
@@ -288,12 +317,12 @@ def fit_least_squares(residuals: Callable[[Mapping[str, float]], tuple[np.ndarra
         res = least_squares(scaled, x, args=(sig_h, sig_q), bounds=(lo, hi), method="trf", x_scale=scale,
                             diff_step=1e-5, xtol=1e-12, ftol=1e-12, gtol=1e-12)
         x = res.x
-        if not (n_h and n_q):
-            break
+        if not (n_h and n_q) and not pri:
+            break   # one channel, no prior: its scale does not change the optimum
         rh, rq = raw(x)
-        new_h = max(math.sqrt(float(rh @ rh) / max(n_h - k * n_h / n, 1e-9)), 1e-9)
-        new_q = max(math.sqrt(float(rq @ rq) / max(n_q - k * n_q / n, 1e-9)), 1e-12)
-        settled = abs(new_h / sig_h - 1) < 1e-3 and abs(new_q / sig_q - 1) < 1e-3
+        new_h = max(math.sqrt(float(rh @ rh) / max(n_h - k * n_h / n, 1e-9)), 1e-9) if n_h else None
+        new_q = max(math.sqrt(float(rq @ rq) / max(n_q - k * n_q / n, 1e-9)), 1e-12) if n_q else None
+        settled = all(abs(a / b - 1) < 1e-3 for a, b in ((new_h, sig_h), (new_q, sig_q)) if a is not None)
         sig_h, sig_q = new_h, new_q
         if settled:
             break
@@ -305,22 +334,23 @@ def fit_least_squares(residuals: Callable[[Mapping[str, float]], tuple[np.ndarra
     sh_w = sig_h or 1.0
     sq_w = sig_q or 1.0
     r = scaled(x, sh_w, sq_w)
-    J = np.empty((n, k))
+    J = np.empty((n + len(pri), k))
     for j in range(k):
         step = 1e-4 * scale[j]
         a, b = x.copy(), x.copy()
         a[j] = max(x[j] - step, lo[j])
         b[j] = min(x[j] + step, hi[j])
         J[:, j] = (scaled(b, sh_w, sq_w) - scaled(a, sh_w, sq_w)) / (b[j] - a[j])
-    s2 = float(r @ r) / (n - k)
+    s2 = float(r[:n] @ r[:n]) / (n - k)   # the data rows (a prior's row is in its own units)
     notes = []
-    JtJ = J.T @ J
+    # posterior information: the data's J^T J / s^2 plus the priors' (1/sd^2 on their diagonal)
+    JtJ = (J[:n].T @ J[:n]) / s2 + J[n:].T @ J[n:] if pri else J.T @ J
     d = np.sqrt(np.maximum(np.diag(JtJ), 1e-300))
     try:
         Jn = JtJ / np.outer(d, d)  # condition of the correlation form (independent of parameter units)
         if np.linalg.cond(Jn) > 1e12:
             raise np.linalg.LinAlgError
-        cov = s2 * np.linalg.inv(JtJ)
+        cov = np.linalg.inv(JtJ) if pri else s2 * np.linalg.inv(JtJ)
     except np.linalg.LinAlgError:
         cov = np.full((k, k), np.nan)
         notes.append(f"the parameters {', '.join(names)} are not separately identifiable from these samples "
@@ -378,7 +408,8 @@ def empty_block_stats(reading_N, direction) -> dict:
 
 
 def fit_empty_block(reading_N, direction, *, mode: str = "drag", lines: int = 10, min_moving: int = 5,
-                    speed_m_per_s=None, min_speed_spread_m_per_s: float = 0.1) -> EmptyBlockFit:
+                    speed_m_per_s=None, min_speed_spread_m_per_s: float = 0.1, time_s=None,
+                    move_gap_s: float = 30.0) -> EmptyBlockFit:
     """Fit the direction-dependent hookload error from empty-block samples (string in the slips).
 
     ``direction``: +1 block moving up at steady speed, -1 down, 0 at rest.  The tare is the median of the
@@ -392,7 +423,12 @@ def fit_empty_block(reading_N, direction, *, mode: str = "drag", lines: int = 10
     * ``speed``: reading = tare x (1 + a_d + b_d |v|) per direction d, from the block speeds
       ``speed_m_per_s`` [m/s]; b_d is fitted only where the speeds of that direction spread by at least
       ``min_speed_spread_m_per_s`` (standard deviation), a direction with fewer than ``min_moving``
-      samples keeps a = b = 0 (both said in the notes).
+      samples keeps a = b = 0 (both said in the notes).  The fit is linear: Huber's M-estimator
+      (Huber 1964; k = 1.345 MAD-scaled sigma, iteratively reweighted) against the heavy tails of
+      real readings (connections, brake jerks), with a cluster-robust sandwich covariance (Liang &
+      Zeger 1986) whose clusters are the block's moves (samples of one direction less than
+      ``move_gap_s`` apart, from ``time_s``; without times each sample is its own cluster) -- the
+      samples of one move share its speed and its disturbances, so they are not independent.
 
     From one load (the tare) both models fit the empty block equally well; they differ on the string
     (constant vs proportional to the load).  Standard errors: ``fit_least_squares`` (s^2 (J^T J)^-1).
@@ -409,8 +445,11 @@ def fit_empty_block(reading_N, direction, *, mode: str = "drag", lines: int = 10
             raise InputError("empty block", "speed_m_per_s", sp.shape, f"expected one speed per reading {h.shape}")
     else:
         sp = np.zeros(h.shape)
-    ok = np.isfinite(h) & np.isfinite(d) & (np.isfinite(sp) | (d == 0))
-    h, d, sp = h[ok], d[ok], np.nan_to_num(sp[ok])
+    tt = np.arange(h.size, dtype=float) * 1e9 if time_s is None else np.asarray(time_s, dtype=float)
+    if tt.shape != h.shape:
+        raise InputError("empty block", "time_s", tt.shape, f"expected one time per reading {h.shape}")
+    ok = np.isfinite(h) & np.isfinite(d) & (np.isfinite(sp) | (d == 0)) & np.isfinite(tt)
+    h, d, sp, tt = h[ok], d[ok], np.nan_to_num(sp[ok]), tt[ok]
     stats = empty_block_stats(h, d)
     if not (d == 0).any():
         raise InputError("empty block", "samples at rest", 0, "no in-slips sample with the block at rest to read the tare from")
@@ -421,9 +460,13 @@ def fit_empty_block(reading_N, direction, *, mode: str = "drag", lines: int = 10
     if n_mov < min_moving:
         return EmptyBlockFit(mode, tare, stats, None, notes=(
             f"only {n_mov} empty-block moving sample(s) (< {min_moving}): the {mode} model is not fitted",))
-    hm, dm, vm = h[d != 0], d[d != 0], sp[d != 0]
+    hm, dm, vm, tm = h[d != 0], d[d != 0], sp[d != 0], tt[d != 0]
     if mode == "speed":
-        return _fit_speed_error(tare, stats, hm, dm, vm, min_moving, min_speed_spread_m_per_s)
+        o = np.argsort(tm, kind="stable")
+        new_move = np.r_[True, (np.diff(tm[o]) > move_gap_s) | (np.diff(dm[o]) != 0)]
+        move = np.empty(tm.size, dtype=int)
+        move[o] = np.cumsum(new_move) - 1
+        return _fit_speed_error(tare, stats, hm, dm, vm, move, min_moving, min_speed_spread_m_per_s)
     if mode == "drag":
         fit = fit_least_squares(lambda v: (tare + dm * v["drag_N"] - hm, np.empty(0)),
                                 [Parameter("drag_N", 0.0, -0.5 * tare, 0.5 * tare, max(0.01 * tare, 1e3))])
@@ -439,33 +482,69 @@ def fit_empty_block(reading_N, direction, *, mode: str = "drag", lines: int = 10
     return EmptyBlockFit(mode, tare, stats, fit, position=pos, sheave_efficiency=e)
 
 
-def _fit_speed_error(tare, stats, hm, dm, vm, min_moving, min_spread) -> EmptyBlockFit:
-    """``fit_empty_block(mode="speed")``: reading = tare (1 + a_d + b_d |v|) per direction d."""
-    params, notes = [], []
+def _fit_speed_error(tare, stats, hm, dm, vm, move, min_moving, min_spread) -> EmptyBlockFit:
+    """``fit_empty_block(mode="speed")``: reading / tare - 1 = a_d + b_d |v| per direction d (linear)."""
+    cols, names, notes = [], [], []
     for key, sgn in (("up", 1.0), ("down", -1.0)):
         m = dm == sgn
         word = "hoisting" if sgn > 0 else "lowering"
         if m.sum() < min_moving:
             notes.append(f"{word}: only {int(m.sum())} empty-block sample(s) (< {min_moving}): no {word} error fitted")
             continue
-        params.append(Parameter(f"a_{key}", 0.0, -0.4, 0.4, 0.005))
+        cols.append(m.astype(float))
+        names.append(f"a_{key}")
         if float(np.std(vm[m])) >= min_spread:
-            params.append(Parameter(f"b_{key}_s_per_m", 0.0, -0.4, 0.4, 0.005))
+            cols.append(np.where(m, vm, 0.0))
+            names.append(f"b_{key}_s_per_m")
         else:
             notes.append(f"{word}: block speeds spread by {float(np.std(vm[m])):.2f} m/s (< {min_spread:g}): "
                          "a constant error fitted, no speed term")
-    if not params:
+    if not names:
         return EmptyBlockFit("speed", tare, stats, None, notes=tuple(notes))
-
-    def coef(v, key):
-        return v.get(f"a_{key}", 0.0), v.get(f"b_{key}_s_per_m", 0.0)
-
-    def resid(v):
-        (au, bu), (ad, bd) = coef(v, "up"), coef(v, "down")
-        rel = np.where(dm > 0, au + bu * vm, ad + bd * vm)
-        return tare * (1.0 + rel) - hm, np.empty(0)
-
-    fit = fit_least_squares(resid, params)
+    use = np.any(np.array(cols) != 0, axis=0) if cols else np.zeros(hm.size, bool)
+    X = np.array(cols).T[use]
+    y = (hm / tare - 1.0)[use]
+    g = move[use]
+    n, p = X.shape
+    if n <= p:
+        return EmptyBlockFit("speed", tare, stats, None, notes=tuple(notes) + ("too few empty-block samples",))
+    # Huber M-estimate by iteratively reweighted least squares
+    w = np.ones(n)
+    beta = np.linalg.lstsq(X, y, rcond=None)[0]
+    scale = 1.0
+    for it in range(50):
+        r = y - X @ beta
+        scale = max(1.4826 * float(np.median(np.abs(r - np.median(r)))), 1e-12)
+        w_new = np.minimum(1.0, 1.345 * scale / np.maximum(np.abs(r), 1e-300))
+        sw = np.sqrt(w_new)
+        beta_new = np.linalg.lstsq(X * sw[:, None], y * sw, rcond=None)[0]
+        done = np.allclose(beta_new, beta, rtol=0, atol=1e-10)
+        beta, w = beta_new, w_new
+        if done:
+            break
+    r = y - X @ beta
+    # M-estimator sandwich: bread from psi' (1 inside the Huber corner, 0 outside), meat from psi = w r
+    dpsi = (np.abs(r) <= 1.345 * scale).astype(float)
+    bread = np.linalg.inv(X.T @ (dpsi[:, None] * X))
+    if np.unique(g).size <= p:
+        notes.append(f"only {np.unique(g).size} block moves for {p} coefficients: per-sample (heteroscedasticity-"
+                     "robust) errors instead of the cluster-robust ones")
+        g = np.arange(n)
+    clusters = np.unique(g)
+    G = clusters.size
+    meat = np.zeros((p, p))
+    for c in clusters:
+        sc = X[g == c].T @ (w[g == c] * r[g == c])
+        meat += np.outer(sc, sc)
+    corr = (G / max(G - 1, 1)) * ((n - 1) / max(n - p, 1))   # CR1 small-sample factor
+    cov = corr * bread @ meat @ bread
+    se = tuple(float(math.sqrt(v)) if v > 0 else math.nan for v in np.diag(cov))
+    if p < G < 2 * p:
+        notes.append(f"only {G} block moves for {p} coefficients: the cluster-robust errors are rough")
+    fit = FitResult(names=tuple(names), values=tuple(float(b) for b in beta), standard_errors=se,
+                    covariance=cov, sigma_hookload_N=float(scale * tare), sigma_torque_Nm=None, n_hookload=int(n),
+                    n_torque=0, nfev=it + 1, success=True, message=f"Huber IRLS, {G} moves (clusters)")
     vals = fit.as_dict()
-    return EmptyBlockFit("speed", tare, stats, fit, motion_up=coef(vals, "up"), motion_down=coef(vals, "down"),
+    coef = lambda key: (vals.get(f"a_{key}", 0.0), vals.get(f"b_{key}_s_per_m", 0.0))  # noqa: E731
+    return EmptyBlockFit("speed", tare, stats, fit, motion_up=coef("up"), motion_down=coef("down"),
                          notes=tuple(notes))

@@ -1,12 +1,14 @@
 """Online monitoring: each steady sample predicted only from the samples before it; friction re-fitted per stand.
 
 The modelled steady samples of a replay are taken in time order and grouped into stands (a stand ends
-when the string goes into the slips).  Before each stand, the friction factor (and the tare, when the
-replay fits it) is re-fitted on every steady sample of the earlier stands; the stand's samples are
+when the string goes into the slips).  Before each stand, the friction factor (and the tare, with the
+in-slips median so far as its prior, when the replay fits it) is re-fitted on every steady sample of the earlier stands; the stand's samples are
 predicted with those values, with a band of ``band_sigma`` prediction standard deviations
 (sigma_pred^2 = sigma_fit^2 + g^T C g: residual scatter plus the parameter covariance C carried
-through the model's gradient g).  A reading outside the band is flagged: the early warning of a
-tight hole (overpull) or of a string that hangs up (slack-off below the band).
+through the model's gradient g, and the same for the indicator's speed-error coefficients).  A reading
+outside the band is flagged: the early warning of a tight hole (overpull) or of a string that hangs up
+(slack-off below the band).  The indicator's speed error is the replay's, fitted once on the fit
+window's empty block: online rows inside the fit window use it (their friction and tare are past-only).
 
 The model is evaluated on a friction grid once per sample (a cubic spline in mu between solves at
 mu = 0, 0.05, ..., 0.8), so the per-stand re-fits need no further solves.
@@ -20,7 +22,7 @@ import numpy as np
 
 from ..errors import InputError
 from .hookload_model import HookloadSensor, Parameter, fit_least_squares
-from .replay import AUTO_TARE_MAX_SE, REPORT_GROUPS, _stats_table, format_utc
+from .replay import TARE_PRIOR_REL, REPORT_GROUPS, _stats_table, format_utc
 
 MU_GRID = np.round(np.arange(0.0, 0.8001, 0.05), 10)
 
@@ -72,13 +74,17 @@ def monitor(res, *, band_sigma: float = 3.0, min_past: int | None = None) -> Mon
     entries = np.flatnonzero(slips[1:] & ~slips[:-1]) + 1
     stand = np.searchsorted(sig.time_s[entries], t, side="right")
     F_of = _surrogate(res)
-    W0 = F_of(0.0)[0]   # frictionless string weight per sample [N] (the tare's identifiability scale)
+    W0 = F_of(0.0)[0]   # frictionless string weight per sample [N] (the tare prior's scale)
+    ebf = res.empty_block.fit if (res.empty_block is not None and res.empty_block.mode == "speed") else None
+    eb_names = ebf.names if ebf is not None else ()
+    eb_cov = ebf.covariance if ebf is not None and np.isfinite(ebf.covariance).all() else None
     direction = res.direction
     speed = res.speed_m_per_s if res.speed_m_per_s is not None else np.zeros(len(direction))
     hm = res.measured_hookload_N
     # the tare is re-fitted with mu when the replay lets it (not fixed by the user) and the past samples
     # hold two kinds of motion (pick-up / slack-off / rotating); else the in-slips median so far
     may_fit_tare = res.options.tare_N is None and res.options.tare_from_slips is not True
+    use_prior = res.options.tare_from_slips is None   # auto (a prior) vs --tare fit (none)
     sens0 = res.sensor
     mu_prior = float(np.mean(res.spans[0].scenario.hole.friction.mu))
     min_past = 3 if min_past is None else int(min_past)
@@ -113,11 +119,10 @@ def monitor(res, *, band_sigma: float = 3.0, min_past: int | None = None) -> Mon
             params = [Parameter("mu", min(max(mu_prior, 0.01), 0.79), 0.0, 0.8, 0.05)]
             if fit_tare:
                 params.append(Parameter("tare_N", max(tare_prior, 0.0), 0.0, max(5 * tare_prior, 5e6), 1e4))
-            fr = fit_least_squares(lambda v: (reading(v, past) - hm[past], np.empty(0)), params)
-            if fit_tare and not (math.isfinite(fr.standard_error("tare_N"))
-                                 and fr.standard_error("tare_N") <= AUTO_TARE_MAX_SE * float(np.median(W0[past]))):
-                fit_tare = False   # as the replay: the past does not determine the tare yet
-                fr = fit_least_squares(lambda v: (reading(v, past) - hm[past], np.empty(0)), params[:1])
+            # as the replay's --tare auto: the in-slips median so far as the tare's prior
+            pri = ({"tare_N": (tare_prior, TARE_PRIOR_REL * max(float(np.median(W0[past])), 1e3))}
+                   if fit_tare and use_prior else None)
+            fr = fit_least_squares(lambda v: (reading(v, past) - hm[past], np.empty(0)), params, priors=pri)
             vals = fr.as_dict()
             sigma, cov = fr.sigma_hookload_N, fr.covariance
             se_mu = fr.standard_error("mu")
@@ -136,6 +141,10 @@ def monitor(res, *, band_sigma: float = 3.0, min_past: int | None = None) -> Mon
                 g.append(fac)
             G = np.vstack(g).T
             var = sigma ** 2 + np.einsum("ij,jk,ik->i", G, cov, G)
+            if eb_cov is not None:   # the speed error's coefficients are uncertain too (fitted on the empty block)
+                s_ = replace(sens0, tare_N=float(vals.get("tare_N", tare_prior)))
+                Gs = s_.motion_gradient(F_of(vals["mu"])[0][rows], direction[rows], speed[rows], eb_names)
+                var = var + np.einsum("ij,jk,ik->i", Gs, eb_cov, Gs)
             band[rows] = band_sigma * np.sqrt(var)
         stands.append(entry)
     flagged = np.isfinite(band) & (np.abs(hm - pred) > band)

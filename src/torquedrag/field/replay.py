@@ -37,12 +37,11 @@ __all__ = ["ScenarioSpan", "ReplayOptions", "ReplayResult", "signals_from_logs",
 MIN_BIT_DEPTH_m = 10.0
 REPORT_GROUPS = ("trip_out", "trip_in", "ream", "rotate", "drill")
 FRICTION_MODES = ("one", "cased_open", "by_operation")
-#: --tare auto: the tare is fitted with the friction -- it then stands for the travelling equipment *and* the
-#: error of the assumed string weight (tubular data rarely give a weight per length: plain body or borrowed,
-#: typically 5 % off or more) -- and kept when its standard error is at most this fraction of the buoyed
-#: string weight at the fit samples (the data then know the hanging weight better than the assumption);
-#: else the in-slips median
-AUTO_TARE_MAX_SE = 0.05
+#: --tare auto: the tare is fitted with the friction -- it then stands for the travelling equipment *and*,
+#: over the fit window's depths, the error of the assumed string weight (tubular data rarely give a weight
+#: per length: plain body or borrowed, typically 5 % off or more) -- with the in-slips reading as a
+#: Gaussian prior whose standard deviation is this fraction of the buoyed string weight at the fit samples
+TARE_PRIOR_REL = 0.05
 #: block direction seen by the deadline sensor, per state group
 DIRECTION = {"trip_out": HOISTING, "trip_in": LOWERING, "ream": None, "rotate": STATIC, "drill": LOWERING}
 #: friction key per group for friction = 'by_operation'
@@ -65,8 +64,8 @@ class ReplayOptions:
     fit_until_s: float | None = None
     friction: str = "one"
     tare_N: float | None = None            # fixed tare; None: see tare_from_slips
-    tare_from_slips: bool | None = None    # True: the in-slips median; False: fitted; None (auto): fitted, the
-                                           # in-slips median when the fit window cannot determine it
+    tare_from_slips: bool | None = None    # True: the in-slips median; False: fitted (no prior); None (auto):
+                                           # fitted with the in-slips median as a prior (TARE_PRIOR_REL)
     sheave_efficiency: float = 1.0
     lines: int = 10
     fit_sheave: bool = False
@@ -88,9 +87,10 @@ class ReplayOptions:
         if self.empty_block not in ("auto",) + EMPTY_BLOCK_MODES:
             raise InputError("replay", "empty_block", self.empty_block,
                              f"expected one of auto, {', '.join(EMPTY_BLOCK_MODES)}")
-        if self.empty_block in ("sheave", "speed", "auto") and (self.fit_sheave or self.sheave_efficiency != 1.0):
-            raise InputError("replay", "empty_block", self.empty_block, "the empty-block 'sheave' model fits the sheave "
-                             "efficiency and the sensor position itself: drop --fit-sheave / --sheave-efficiency")
+        if self.empty_block in ("sheave", "speed") and (self.fit_sheave or self.sheave_efficiency != 1.0):
+            raise InputError("replay", "empty_block", self.empty_block, f"the empty-block '{self.empty_block}' model "
+                             "is itself a direction-dependent, load-proportional error (it would trade off with a sheave "
+                             "efficiency): drop --fit-sheave / --sheave-efficiency, or use --empty-block off|drag")
 
 
 # --------------------------------------------------------------------------- logs -> signals
@@ -527,10 +527,11 @@ def replay(logs_or_signals, spans: Sequence[ScenarioSpan] | Scenario, options: R
     eb = None
     eb_pred = None
     have_eb = sig.block_source is not None and in_win.any() and bool((eb_dir[in_win] == 0).any())
-    eb_mode = opts.empty_block if opts.empty_block != "auto" else ("speed" if have_eb else "off")
+    sheave_given = opts.fit_sheave or opts.sheave_efficiency != 1.0
+    eb_mode = opts.empty_block if opts.empty_block != "auto" else ("speed" if have_eb and not sheave_given else "off")
     if have_eb:
         eb = fit_empty_block(sig.hookload_N[in_win], eb_dir[in_win], mode=eb_mode, lines=opts.lines,
-                             speed_m_per_s=eb_speed[in_win])
+                             speed_m_per_s=eb_speed[in_win], time_s=sig.time_s[in_win])
         after = ~in_fit_all & np.isfinite(eb_dir)
         eb_pred = empty_block_stats(sig.hookload_N[after], eb_dir[after]) if after.any() else None
         st = eb.stats
@@ -586,20 +587,14 @@ def replay(logs_or_signals, spans: Sequence[ScenarioSpan] | Scenario, options: R
 
     if not fm_h.any() and not fm_q.any():
         raise InputError("replay", "fit window", 0, "no steady sample before --fit-until to fit from; move --fit-until later")
+    priors = None
+    if auto_tare and tare_slips is not None:
+        w_fit = weight[idx][fit_mask]
+        w_fit = float(np.median(w_fit[np.isfinite(w_fit)])) if np.isfinite(w_fit).any() else tare_slips
+        sd_prior = TARE_PRIOR_REL * max(w_fit, 1e3)
+        priors = {"tare_N": (tare_slips, sd_prior)}
     try:
-        fit = fit_least_squares(residuals, params)
-        if auto_tare and tare_slips is not None and "tare_N" in fit.names:
-            se_t = fit.standard_error("tare_N")
-            w_fit = weight[idx][fit_mask]
-            w_fit = float(np.median(w_fit[np.isfinite(w_fit)])) if np.isfinite(w_fit).any() else tare_slips
-            if not (math.isfinite(se_t) and se_t <= AUTO_TARE_MAX_SE * w_fit):
-                notes.append(f"tare fixed at the in-slips median ({tare_slips / 1e3:.1f} kN): the fit window does not "
-                             f"determine it (fitted {fit.value('tare_N') / 1e3:.1f} +- {se_t / 1e3:.1f} kN, more than "
-                             f"{100 * AUTO_TARE_MAX_SE:g} % of the {w_fit / 1e3:.0f} kN string weight: no better than "
-                             "an assumed weight; e.g. samples over a short depth range)")
-                fixed_tare = tare_slips
-                params = [p for p in params if p.name != "tare_N"]
-                fit = fit_least_squares(residuals, params)
+        fit = fit_least_squares(residuals, params, priors=priors)
     except SolverError as e:
         raise SolverError(f"replay fit: {e}") from None
     values = {**{p.name: p.start for p in params}, **fit.as_dict()}
@@ -614,8 +609,12 @@ def replay(logs_or_signals, spans: Sequence[ScenarioSpan] | Scenario, options: R
     exp = exp[idx] if exp is not None else np.full(len(idx), np.nan)
     errors_exp = _stats_table(groups, fit_mask & np.isfinite(exp), predict_mask & np.isfinite(exp), hm, exp)
     if tare_slips is not None and "tare_N" in fit.names:
-        notes.append(f"tare: fitted {fit.value('tare_N') / 1e3:.1f} kN, in-slips median {tare_slips / 1e3:.1f} kN "
-                     f"(difference {(fit.value('tare_N') - tare_slips) / 1e3:+.1f} kN)")
+        notes.append(f"tare: fitted {fit.value('tare_N') / 1e3:.1f} +- {fit.standard_error('tare_N') / 1e3:.1f} kN, "
+                     f"in-slips median {tare_slips / 1e3:.1f} kN (difference "
+                     f"{(fit.value('tare_N') - tare_slips) / 1e3:+.1f} kN)"
+                     + (f"; the in-slips median was its prior, +- {priors['tare_N'][1] / 1e3:.0f} kN = "
+                        f"{100 * TARE_PRIOR_REL:g} % of the {w_fit / 1e3:.0f} kN buoyed string weight (the uncertainty "
+                        "of an assumed string weight; --tare fit: no prior)" if priors else ""))
     notes.extend(fit.notes)
     return ReplayResult(signals=sig, track=track, spans=spans, options=opts, sensor=sensor, friction=friction, fit=fit,
                         tare_in_slips_N=tare_slips, sample_index=idx, groups=groups, span_index=k_all[idx],
@@ -639,6 +638,7 @@ class BroomLine:
     bit_depth_m: np.ndarray
     hookload_N: np.ndarray
     torque_Nm: np.ndarray
+    speed_m_per_s: float = 0.0   # the speed the indicator's speed error is taken at (the group's median)
 
 
 def broomstick_lines(res: ReplayResult, mus: Sequence[float] = (0.1, 0.2, 0.3, 0.4), points: int = 25) -> list[BroomLine]:
@@ -665,8 +665,12 @@ def broomstick_lines(res: ReplayResult, mus: Sequence[float] = (0.1, 0.2, 0.3, 0
                      for op in dirs}
         g_span = np.array(res.groups, dtype=object)[m]
         for op, direction in dirs.items():
-            sp_op = res.speed_m_per_s[m][g_span == op] if res.speed_m_per_s is not None else np.empty(0)
-            v_line = float(np.median(sp_op)) if sp_op.size else 0.3   # the sensor's speed term at the typical speed
+            # the sensor's speed term at the typical speed: this string's, else every string's, else 0.3 m/s
+            sp_all = res.speed_m_per_s if res.speed_m_per_s is not None else np.empty(0)
+            g_all = np.array(res.groups, dtype=object)
+            sp_op = sp_all[m][g_span == op] if sp_all.size else sp_all
+            sp_op = sp_op if sp_op.size else (sp_all[g_all == op] if sp_all.size else sp_all)
+            v_line = float(np.median(sp_op)) if sp_op.size else 0.3
             cases = [(float(mu), False) for mu in mus]
             fm = fitted_mu[op]
             if fm is not None:
@@ -687,7 +691,8 @@ def broomstick_lines(res: ReplayResult, mus: Sequence[float] = (0.1, 0.2, 0.3, 0
                     r = solve(p2, operation=op, friction=mu_arg, model=res.options.model, bit_depth_m=float(dd),
                               profiles=False, **kw)
                     hl[j], tq[j] = r.surface_axial_force_N, r.surface_torque_Nm
-                out.append(BroomLine(k, op, mu, is_fit, grid, sensor.hookload(hl, direction, v_line), sensor.torque(tq)))
+                out.append(BroomLine(k, op, mu, is_fit, grid, sensor.hookload(hl, direction, v_line), sensor.torque(tq),
+                                     v_line if op != "rotate" else 0.0))
     return out
 
 

@@ -54,8 +54,12 @@ def replay_chart(res, path, mus=(0.1, 0.2, 0.3, 0.4)) -> None:
     if te.any():
         ax.scatter(res.trip_expected_N[te] / 1e3, res.bit_depth_m[te], s=22, marker="x", color="#616161", lw=1.0,
                    zorder=4, label="service company's expected hookload (TRIPEXPHKLD)")
+    speed_term = any(res.sensor.motion_up) or any(res.sensor.motion_down)
     for op in ("trip_out", "rotate", "trip_in"):
-        ax.plot([], [], color=OPERATION_COLOURS[op], lw=2.6, label=f"model, fitted: {OPERATION_LABELS[op].lower()}")
+        v = sorted({round(ln.speed_m_per_s, 2) for ln in lines if ln.fitted and ln.operation == op})
+        at = (" (indicated at " + " / ".join(f"{x:g}" for x in v) + " m/s, the median speed)"
+              if speed_term and op != "rotate" and v else "")
+        ax.plot([], [], color=OPERATION_COLOURS[op], lw=2.6, label=f"model, fitted: {OPERATION_LABELS[op].lower()}{at}")
     ax.plot([], [], color="#9e9e9e", lw=0.9, label="model, μ = " + ", ".join(f"{m:g}" for m in mus))
     if len(span_style) > 1:
         for k, ls in sorted(span_style.items()):

@@ -37,9 +37,9 @@ def register(sub) -> None:
                         "(pick-up, slack-off, rotating)")
     p.add_argument("--tare", default="auto", metavar="auto|fit|slips|N",
                    help="travelling-equipment weight: auto (default: fitted with the friction -- it also absorbs the "
-                        "error of the assumed string weight -- unless the fit window cannot determine it, standard "
-                        "error above 5 %% of the in-slips median, then that median), fit, slips (the in-slips "
-                        "median), or a value in N")
+                        "error of the assumed string weight -- with the in-slips median as its prior, standard "
+                        "deviation 5 %% of the buoyed string weight), fit (no prior), slips (the in-slips median), "
+                        "or a value in N")
     p.add_argument("--sheave-efficiency", type=float, default=1.0, metavar="E",
                    help="per-sheave efficiency of the block and tackle for the deadline sensor (default 1: ideal)")
     p.add_argument("--lines", type=int, default=10, metavar="N", help="lines strung between crown and block (default 10)")

@@ -307,3 +307,54 @@ def test_empty_block_speed_error_recovered_and_removes_the_slack_off_bias(j_well
     b_off = off.errors["predict"]["trip_in"]["bias_N"]
     assert b_off < -20e3 and abs(b_off) > 3 * abs(bias), (b_off, bias)
     assert "speed" in res.summary()["empty_block"]["mode"]
+
+
+def test_bit_depth_tracked_from_the_block_where_the_log_lost_it(j_well):
+    """A synthetic trip whose depth counter is not initialised until the fourth stand (reads 0, as F-4's
+    BITDEP before 2016-10-04 17:01): tracked backward from the first valid depth with the block (on the
+    hook the bit moves with it, in the slips it does not) the depth comes back to within the string
+    travel of half a hookload sample (15 s) at each slips transition -- the slips state is known at 15 s,
+    the block at 5 s -- i.e. a few metres on a ~1.9 km string (0.1 kN of weight per metre here); the
+    replay then models those stands too."""
+    from dataclasses import replace as dc_replace
+
+    from torquedrag.field.hookload_model import HookloadSensor
+    from torquedrag.field.replay import signals_from_logs  # noqa: F401  (the same tracker serves the logs)
+    from torquedrag.field.states import track_bit_depth
+
+    truth = HookloadSensor(tare_N=TARE)
+    seq = tuple((lab, 240, *rest) if lab == "in_slips" else (lab, dur, *rest) for lab, dur, *rest in TRIPS)
+    sig, _, bounds = synthetic_run(j_well, seq=seq, mu=0.25, noise_N=3e3, seed=7, sensor=truth)
+    sig = _with_empty_block_sweeps(sig, bounds, seq, truth)
+    t_valid = bounds[6]
+    ts, ds = sig.velocity_source
+    lost = ts < t_valid
+    offset = float(ds.max()) - 5.0      # a wrong depth reference: the counter moves, its values are < 10 m
+    d_log = np.where(lost, ds - offset, ds)
+    d_tr, tracked = track_bit_depth(ts, d_log, sig.time_s, sig.hookload_N, *sig.block_source, tare_N=TARE)
+    assert tracked[lost].mean() > 0.95 and not tracked[~lost].any()
+    step = (7.5 + 5.0) * 0.5   # string travel (<= 0.5 m/s) in half a 15 s sample plus one 5 s step
+    n_trans = 6                # slips transitions between the lost stands and the first valid depth
+    err = np.abs(d_tr[lost] - ds[lost])
+    assert np.max(err) < n_trans * step and np.max(err / ds[lost]) < 0.01, np.max(err)
+    assert np.abs(d_tr[~lost] - ds[~lost]).max() == 0.0
+    # forward: a counter lost after the last valid depth is tracked forward the same way
+    d_log2 = np.where(ts > bounds[9], np.nan, ds)
+    d_tr2, tr2 = track_bit_depth(ts, d_log2, sig.time_s, sig.hookload_N, *sig.block_source, tare_N=TARE)
+    assert tr2[ts > bounds[9]].mean() > 0.95 and np.max(np.abs(d_tr2 - ds)[ts > bounds[9]]) < n_trans * step
+    # the replay: without tracking the lost stands are skipped, and the note says how to get them back
+    main_lost = sig.time_s < t_valid
+    sig_lost = dc_replace(sig, bit_depth_m=np.where(main_lost, sig.bit_depth_m - offset, sig.bit_depth_m),
+                          velocity_source=(ts, d_log))
+    sc = td.load_scenario(j_well)
+    off = replay(sig_lost, ScenarioSpan(sc), ReplayOptions(tare_from_slips=True))
+    assert any("--track-depth" in n for n in off.notes), off.notes
+    full = replay(sig, ScenarioSpan(sc), ReplayOptions(tare_from_slips=True))
+    assert len(off.sample_index) < len(full.sample_index)
+    d_main = np.interp(sig.time_s, ts, d_tr)
+    sig_tr = dc_replace(sig_lost, bit_depth_m=np.where(main_lost, d_main, sig.bit_depth_m), velocity_source=(ts, d_tr))
+    back = replay(sig_tr, ScenarioSpan(sc), ReplayOptions(tare_from_slips=True))
+    # back: every lost stand but possibly its first steady sample (its first seconds of motion are in the
+    # transition the tracker cannot resolve, so that sample's speed history looks unsteady)
+    assert len(off.sample_index) < len(back.sample_index) and len(back.sample_index) >= len(full.sample_index) - 3
+    assert abs(back.fit.value("mu") - 0.25) < 3 * back.fit.standard_error("mu") + 2e-3

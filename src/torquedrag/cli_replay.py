@@ -56,6 +56,10 @@ def register(sub) -> None:
                         "proportional to the load, per direction and linear in the block speed; off = none; "
                         "auto = speed when the logs have a block position, else off "
                         f"(default {EMPTY_BLOCK_DEFAULT})")
+    p.add_argument("--track-depth", action="store_true",
+                   help="where the logged bit depth is reset or not initialised (below 10 m), track it from the block "
+                        "position (on the hook the bit moves with the block, in the slips it does not), anchored on "
+                        "the nearest valid depth within 12 h")
     p.add_argument("--torque-offset", type=float, metavar="NM",
                    help="torque gauge zero [N.m] (default: median torque on the hook without rotation)")
     p.add_argument("--no-torque", action="store_true", help="fit hookloads only")
@@ -175,7 +179,8 @@ def run_replay_cli(args) -> int:
                          tare_from_slips=from_slips, sheave_efficiency=args.sheave_efficiency, lines=args.lines,
                          fit_sheave=args.fit_sheave, sensor_position=args.sensor_position,
                          empty_block=args.empty_block, torque_offset_Nm=args.torque_offset, use_torque=not args.no_torque,
-                         model=args.model, start_s=_time(args.start, "--from"), end_s=_time(args.end, "--to"))
+                         model=args.model, start_s=_time(args.start, "--from"), end_s=_time(args.end, "--to"),
+                         track_depth=args.track_depth)
     logs = read_logs(args.log)
     res = replay(logs, spans, opts)
     summary = res.summary()

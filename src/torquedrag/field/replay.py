@@ -27,7 +27,7 @@ from ..string.hole import FrictionProfile
 from .hookload_model import (EMPTY_BLOCK_MODES, HOISTING, LOWERING, SENSOR_POSITIONS, STATIC, EmptyBlockFit,
                              FitResult, HookloadSensor, Parameter, empty_block_stats, estimate_torque_offset,
                              fit_empty_block, fit_least_squares)
-from .states import (CODE, GROUP, OPERATION, STATES, RigSignals, StateThresholds, StateTrack,
+from .states import (track_bit_depth, CODE, GROUP, OPERATION, STATES, RigSignals, StateThresholds, StateTrack,
                      detect_states, empty_block_direction, estimate_tare_from_slips, initial_tare)
 
 __all__ = ["ScenarioSpan", "ReplayOptions", "ReplayResult", "signals_from_logs", "replay", "error_stats",
@@ -75,6 +75,7 @@ class ReplayOptions:
                                            # empty-block moves (string in slips) of the fit window
     torque_offset_Nm: float | None = None  # fixed; None: the non-rotating on-hook median
     use_torque: bool = True
+    track_depth: bool = False              # fill invalid bit depths (reset / uninitialised counter) from the block
     model: str | None = None
     thresholds: StateThresholds = StateThresholds()
     start_s: float | None = None
@@ -107,10 +108,15 @@ def _median_dt(lg) -> float:
     return float(np.median(np.diff(t))) if len(t) > 1 else math.inf
 
 
-def signals_from_logs(logs, *, start_s: float | None = None, end_s: float | None = None) -> RigSignals:
+def signals_from_logs(logs, *, start_s: float | None = None, end_s: float | None = None,
+                      track_depth: bool = False) -> RigSignals:
     """Build :class:`RigSignals` from logs (``read_logs`` output): the main log is the time log with the
     most hookload readings; the string velocity comes from the finest log with a bit depth; the service
-    company's expected hookload (``trip_expected_hookload_N``) from any log that has it."""
+    company's expected hookload (``trip_expected_hookload_N``) from any log that has it.
+
+    ``track_depth``: where the logged bit depth is not valid (an uninitialised or reset counter, below
+    10 m) and a block position exists, the depth is tracked from the block (``states.track_bit_depth``),
+    anchored on the nearest valid depth; ``extra["depth_tracked"]`` counts the main-log samples so filled."""
     tl = _time_logs(logs)
     with_hl = [lg for lg in tl if lg.has("hookload_N") and np.isfinite(lg.channel("hookload_N")).any()]
     if not with_hl:
@@ -148,6 +154,21 @@ def signals_from_logs(logs, *, start_s: float | None = None, end_s: float | None
     rpm = ch("surface_rpm")
     n = int(keep.sum())
     extra = {"main_log": main.name, "velocity_log": fine.name}
+    bit_main = ch("bit_depth_m")
+    if track_depth and bs is not None:
+        hk_t, hk = t[keep], ch("hookload_N")
+        tare0 = float(np.nanmedian(hk[hk <= np.nanquantile(hk, 0.1)])) if np.isfinite(hk).any() else 0.0
+        d_f, tr_f = track_bit_depth(vs[0], vs[1], hk_t, hk, bs[0], bs[1], tare_N=tare0, min_valid_m=MIN_BIT_DEPTH_m)
+        if tr_f.any():
+            # the main log's invalid depths from the tracked fine record (interpolated, tracked samples only)
+            good = np.isfinite(d_f) & (d_f >= MIN_BIT_DEPTH_m)
+            d_i = np.interp(hk_t, vs[0][good], d_f[good])
+            near_tr = np.interp(hk_t, vs[0], tr_f.astype(float)) > 0.5
+            bad_m = ~(np.isfinite(bit_main) & (bit_main >= MIN_BIT_DEPTH_m))
+            fill = bad_m & near_tr & (hk_t >= vs[0][0]) & (hk_t <= vs[0][-1])
+            vs = (vs[0], d_f)
+            bit_main = np.where(fill, d_i, bit_main)
+            extra["depth_tracked"] = int(fill.sum())
     exp = np.full(n, np.nan)
     for lg in tl:
         if lg.has("trip_expected_hookload_N"):
@@ -164,7 +185,7 @@ def signals_from_logs(logs, *, start_s: float | None = None, end_s: float | None
                 exp = np.where(near & np.isnan(exp), ve[kk], exp)
                 extra["trip_expected_log"] = lg.name
     extra["trip_expected_hookload_N"] = exp
-    return RigSignals(time_s=t[keep], hookload_N=ch("hookload_N"), bit_depth_m=ch("bit_depth_m"),
+    return RigSignals(time_s=t[keep], hookload_N=ch("hookload_N"), bit_depth_m=bit_main,
                       rpm=rpm if rpm is not None else np.zeros(n), surface_torque_Nm=ch("surface_torque_Nm"),
                       weight_on_bit_N=ch("weight_on_bit_N"), flow_m3_per_s=ch("flow_in_m3_per_s"),
                       hole_depth_m=ch("hole_depth_m"), velocity_source=vs, block_source=bs,
@@ -440,7 +461,7 @@ def replay(logs_or_signals, spans: Sequence[ScenarioSpan] | Scenario, options: R
     if not spans:
         raise InputError("replay", "scenario", None, "expected at least one scenario")
     sig = logs_or_signals if isinstance(logs_or_signals, RigSignals) else signals_from_logs(
-        logs_or_signals, start_s=opts.start_s, end_s=opts.end_s)
+        logs_or_signals, start_s=opts.start_s, end_s=opts.end_s, track_depth=opts.track_depth)
     notes: list[str] = []
     k_all = span_index_of(spans, sig.time_s)
     weight = free_hanging_weight(spans, np.maximum(k_all, 0), sig.bit_depth_m, opts.model)
@@ -451,6 +472,9 @@ def replay(logs_or_signals, spans: Sequence[ScenarioSpan] | Scenario, options: R
     track = detect_states(sig, tare_slips if tare_slips is not None else tr0.tare_N, string_weight_N=weight,
                           thresholds=opts.thresholds)
     in_slips = track.mask("in_slips", steady=False)
+    if sig.extra.get("depth_tracked"):
+        notes.append(f"bit depth tracked from the block position on {sig.extra['depth_tracked']} sample(s) where the "
+                     "log's depth was reset or not initialised (on the hook the bit moves with the block)")
     if opts.fit_until_s is not None:   # the measurement model learns from the fit window only (no look-ahead)
         in_slips = in_slips & (sig.time_s <= opts.fit_until_s)
     tare_slips = estimate_tare_from_slips(sig.hookload_N, in_slips)
@@ -462,7 +486,9 @@ def replay(logs_or_signals, spans: Sequence[ScenarioSpan] | Scenario, options: R
         inside = (d_s >= MIN_BIT_DEPTH_m) & (d_s <= td_s * (1 + 1e-9))
         if not inside.all():
             notes.append(f"{int((~inside).sum())} steady sample(s) with the bit above {MIN_BIT_DEPTH_m:g} m or below "
-                         "the scenario's TD skipped (depth reference resets, string out of hole)")
+                         "the scenario's TD skipped (depth reference resets, string out of hole"
+                         + ("" if opts.track_depth or sig.block_source is None else
+                            "; --track-depth fills reset or uninitialised depths from the block position") + ")")
             idx = idx[inside]
             groups = tuple(g for g, ok in zip(groups, inside) if ok)
     if idx.size == 0:

@@ -206,6 +206,71 @@ def empty_block_direction(sig: RigSignals, in_slips: np.ndarray, *, half_window_
     return (out, speed) if return_speed else out
 
 
+def track_bit_depth(time_s, bit_depth_m, hookload_t_s, hookload_N, block_t_s, block_m, *, tare_N: float,
+                    on_hook_margin_N: float = 100e3, min_valid_m: float = 10.0,
+                    max_gap_s: float = 12 * 3600.0) -> tuple[np.ndarray, np.ndarray]:
+    """Fill stretches where the logged bit depth is not valid (below ``min_valid_m`` [m]: an
+    uninitialised or reset depth counter, NaN) from the block position, as a rig's depth tracker does:
+    on the hook the bit moves with the block (block up = bit up), in the slips it does not.
+
+    Each invalid stretch is walked backward from the first valid depth after it (else forward from the
+    last valid depth before it), at most ``max_gap_s`` from that anchor; "on the hook" is a hookload
+    (nearest reading in time) more than ``on_hook_margin_N`` above ``tare_N``.  A walk stops where the
+    tracked depth would fall below ``min_valid_m`` (the bit at surface).  Returns (depth [m] at
+    ``time_s``, mask of the tracked samples).
+    """
+    t = np.asarray(time_s, dtype=float)
+    d = np.asarray(bit_depth_m, dtype=float).copy()
+    tracked = np.zeros(t.size, bool)
+    valid = np.isfinite(d) & (d >= min_valid_m)
+    if valid.all() or not valid.any() or len(block_t_s) < 2:
+        return d, tracked
+    th = np.asarray(hookload_t_s, dtype=float)
+    hv = np.asarray(hookload_N, dtype=float)
+    okh = np.isfinite(th) & np.isfinite(hv)
+    th, hv = th[okh], hv[okh]
+    if th.size < 2:
+        return d, tracked
+    blk = np.interp(t, np.asarray(block_t_s, dtype=float), np.asarray(block_m, dtype=float))
+    k = np.clip(np.searchsorted(th, t), 1, th.size - 1)
+    near = np.where(np.abs(th[k - 1] - t) <= np.abs(th[k] - t), k - 1, k)
+    on_hook = (hv[near] - tare_N) > on_hook_margin_N
+    i = 0
+    n = t.size
+    while i < n:
+        if valid[i]:
+            i += 1
+            continue
+        j = i
+        while j < n and not valid[j]:
+            j += 1
+        # invalid stretch [i, j)
+        if j < n:                      # backward from the valid sample j
+            cur = d[j]
+            for m in range(j - 1, i - 1, -1):
+                if t[j] - t[m] > max_gap_s:
+                    break
+                if on_hook[m] and on_hook[m + 1]:
+                    cur = cur + (blk[m + 1] - blk[m])
+                if cur < min_valid_m:
+                    break
+                d[m] = cur
+                tracked[m] = True
+        elif i > 0:                    # forward from the valid sample i - 1
+            cur = d[i - 1]
+            for m in range(i, j):
+                if t[m] - t[i - 1] > max_gap_s:
+                    break
+                if on_hook[m] and on_hook[m - 1]:
+                    cur = cur - (blk[m] - blk[m - 1])
+                if cur < min_valid_m:
+                    break
+                d[m] = cur
+                tracked[m] = True
+        i = j
+    return d, tracked
+
+
 def estimate_tare_from_slips(hookload_N: np.ndarray, in_slips: np.ndarray) -> float | None:
     """Travelling-equipment weight [N] read while the string is in the slips (median); None if no such sample."""
     h = np.asarray(hookload_N, dtype=float)[np.asarray(in_slips, bool)]

@@ -175,6 +175,12 @@ def signals_from_logs(logs, *, start_s: float | None = None, end_s: float | None
             te = np.asarray(lg.index_values, dtype=float)
             ve = np.asarray(lg.channel("trip_expected_hookload_N"), dtype=float)
             ok = np.isfinite(ve) & (ve > 0)
+            for dn in ("bit_depth_m", "hole_depth_m"):
+                # a row written while the rig's depth was not initialised is the expectation at depth ~0 (the
+                # block alone, as F-4's first stands on 2016-10-04): not an expected hookload of the string
+                if lg.has(dn):
+                    dd = np.asarray(lg.channel(dn), dtype=float)
+                    ok &= ~(np.isfinite(dd) & (dd < MIN_BIT_DEPTH_m))
             te, ve = te[ok], ve[ok]
             if te.size:
                 # a per-stand summary is written at the end of its stand: the next row at or after t

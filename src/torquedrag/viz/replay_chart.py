@@ -24,7 +24,7 @@ def replay_chart(res, path, mus=(0.1, 0.2, 0.3, 0.4)) -> None:
     lines = broomstick_lines(res, mus)
     groups = np.array(res.groups, dtype=object)
     has_q = np.isfinite(res.modelled_torque_Nm).any() and np.isfinite(res.measured_torque_Nm[np.isfinite(res.modelled_torque_Nm)]).any()
-    fig = _figure(figsize=(11 if has_q else 8.5, 8.0), dpi=110)
+    fig = _figure(figsize=(11 if has_q else 8.5, 9.6), dpi=110)
     axes = fig.subplots(1, 2 if has_q else 1, sharey=True, squeeze=False)[0]
     ax = axes[0]
     nmu = len(mus)
@@ -57,7 +57,7 @@ def replay_chart(res, path, mus=(0.1, 0.2, 0.3, 0.4)) -> None:
     speed_term = any(res.sensor.motion_up) or any(res.sensor.motion_down)
     for op in ("trip_out", "rotate", "trip_in"):
         v = sorted({round(ln.speed_m_per_s, 2) for ln in lines if ln.fitted and ln.operation == op})
-        at = (" (indicated at " + " / ".join(f"{x:g}" for x in v) + " m/s, the median speed)"
+        at = (" (at " + " / ".join(f"{x:g}" for x in v) + " m/s, median speed)"
               if speed_term and op != "rotate" and v else "")
         ax.plot([], [], color=OPERATION_COLOURS[op], lw=2.6, label=f"model, fitted: {OPERATION_LABELS[op].lower()}{at}")
     ax.plot([], [], color="#9e9e9e", lw=0.9, label="model, μ = " + ", ".join(f"{m:g}" for m in mus))
@@ -77,7 +77,9 @@ def replay_chart(res, path, mus=(0.1, 0.2, 0.3, 0.4)) -> None:
     if "tare_N" not in f.names:
         txt += f"; tare {res.sensor.tare_N / 1e3:.1f} kN (in slips)"
     ax.set_title(f"Replay: measured vs modelled hookload\nfitted {txt}", fontsize=9)
-    ax.legend(loc="lower left", fontsize=7, framealpha=0.9)
+    # below the axes: inside it would hide measured points at one end of the depth range or the other
+    h, lab = ax.get_legend_handles_labels()
+    fig.legend(h, lab, loc="lower center", bbox_to_anchor=(0.5, 0.02), ncol=2, fontsize=7, frameon=False)
     if has_q:
         aq = axes[1]
         for ln in lines:
@@ -96,5 +98,5 @@ def replay_chart(res, path, mus=(0.1, 0.2, 0.3, 0.4)) -> None:
     fig.text(0.99, 0.005, "Contains data from the Volve field, © Equinor and the Volve licence partners"
              if any("Volve" in (s.scenario.description or "") for s in res.spans) else "",
              ha="right", va="bottom", fontsize=6.5, color="#616161")
-    fig.tight_layout(rect=(0, 0.015, 1, 1))
+    fig.tight_layout(rect=(0, 0.14, 1, 1))
     fig.savefig(str(p))

@@ -525,19 +525,34 @@ def _fit_speed_error(tare, stats, hm, dm, vm, move, min_moving, min_spread) -> E
     r = y - X @ beta
     # M-estimator sandwich: bread from psi' (1 inside the Huber corner, 0 outside), meat from psi = w r
     dpsi = (np.abs(r) <= 1.345 * scale).astype(float)
-    bread = np.linalg.inv(X.T @ (dpsi[:, None] * X))
-    if np.unique(g).size <= p:
-        notes.append(f"only {np.unique(g).size} block moves for {p} coefficients: per-sample (heteroscedasticity-"
-                     "robust) errors instead of the cluster-robust ones")
+    try:
+        bread = np.linalg.inv(X.T @ (dpsi[:, None] * X))
+        if not np.isfinite(bread).all():
+            raise np.linalg.LinAlgError
+    except np.linalg.LinAlgError:
+        bread = None
+    dir_use = dm[use]
+    few = [(key, int(np.unique(g[dir_use == sgn]).size), sum(nm.endswith(f"_{key}") or f"_{key}_" in nm for nm in names))
+           for key, sgn in (("up", 1.0), ("down", -1.0))]
+    few = [(key, gm, pk) for key, gm, pk in few if pk and gm <= pk]
+    if few:
+        notes.append("too few block moves for cluster-robust errors (" + ", ".join(
+            f"{key}: {gm} move(s) for {pk} coefficient(s)" for key, gm, pk in few)
+            + "): per-sample (heteroscedasticity-robust) errors instead")
         g = np.arange(n)
     clusters = np.unique(g)
     G = clusters.size
-    meat = np.zeros((p, p))
-    for c in clusters:
-        sc = X[g == c].T @ (w[g == c] * r[g == c])
-        meat += np.outer(sc, sc)
-    corr = (G / max(G - 1, 1)) * ((n - 1) / max(n - p, 1))   # CR1 small-sample factor
-    cov = corr * bread @ meat @ bread
+    if bread is None:
+        cov = np.full((p, p), np.nan)
+        notes.append("the speed-error coefficients have no standard errors: one direction's readings all lie "
+                     "beyond the robust fit's corner (too few or too scattered moves)")
+    else:
+        meat = np.zeros((p, p))
+        for c in clusters:
+            sc = X[g == c].T @ (w[g == c] * r[g == c])
+            meat += np.outer(sc, sc)
+        corr = (G / max(G - 1, 1)) * ((n - 1) / max(n - p, 1))   # CR1 small-sample factor
+        cov = corr * bread @ meat @ bread
     se = tuple(float(math.sqrt(v)) if v > 0 else math.nan for v in np.diag(cov))
     if p < G < 2 * p:
         notes.append(f"only {G} block moves for {p} coefficients: the cluster-robust errors are rough")

@@ -126,7 +126,7 @@ def monitor(res, *, band_sigma: float = 3.0, min_past: int | None = None) -> Mon
             vals = fr.as_dict()
             sigma, cov = fr.sigma_hookload_N, fr.covariance
             se_mu = fr.standard_error("mu")
-            entry.update(mu=vals["mu"], mu_ci95=[vals["mu"] - 1.96 * se_mu, vals["mu"] + 1.96 * se_mu]
+            entry.update(mu=vals["mu"], mu_ci95=[max(vals["mu"] - 1.96 * se_mu, 0.0), min(vals["mu"] + 1.96 * se_mu, 0.8)]
                          if math.isfinite(se_mu) else None, warm_up=False)
             entry["tare_N"] = vals.get("tare_N", tare_prior)
             entry["tare_fitted"] = fit_tare

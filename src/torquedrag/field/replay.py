@@ -42,6 +42,8 @@ FRICTION_MODES = ("one", "cased_open", "by_operation")
 #: per length: plain body or borrowed, typically 5 % off or more) -- with the in-slips reading as a
 #: Gaussian prior whose standard deviation is this fraction of the buoyed string weight at the fit samples
 TARE_PRIOR_REL = 0.05
+#: ... and at least this [N]: the in-slips reading itself moves by about this much between stands (Volve)
+TARE_PRIOR_MIN_N = 10e3
 #: block direction seen by the deadline sensor, per state group
 DIRECTION = {"trip_out": HOISTING, "trip_in": LOWERING, "ream": None, "rotate": STATIC, "drill": LOWERING}
 #: friction key per group for friction = 'by_operation'
@@ -175,13 +177,15 @@ def signals_from_logs(logs, *, start_s: float | None = None, end_s: float | None
             te = np.asarray(lg.index_values, dtype=float)
             ve = np.asarray(lg.channel("trip_expected_hookload_N"), dtype=float)
             ok = np.isfinite(ve) & (ve > 0)
+            ve = np.where(ok, ve, np.nan)
             for dn in ("bit_depth_m", "hole_depth_m"):
                 # a row written while the rig's depth was not initialised is the expectation at depth ~0 (the
-                # block alone, as F-4's first stands on 2016-10-04): not an expected hookload of the string
+                # block alone, as F-4's first stands on 2016-10-04): not an expected hookload of the string;
+                # blanked after the stand mapping, so its samples do not take the next stand's row
                 if lg.has(dn):
                     dd = np.asarray(lg.channel(dn), dtype=float)
-                    ok &= ~(np.isfinite(dd) & (dd < MIN_BIT_DEPTH_m))
-            te, ve = te[ok], ve[ok]
+                    ve = np.where(np.isfinite(dd) & (dd < MIN_BIT_DEPTH_m), np.nan, ve)
+            te, ve = te[ok], ve[ok]          # rows without a value drop out; blanked rows keep their stand
             if te.size:
                 # a per-stand summary is written at the end of its stand: the next row at or after t
                 k = np.searchsorted(te, t[keep], side="left")
@@ -623,7 +627,7 @@ def replay(logs_or_signals, spans: Sequence[ScenarioSpan] | Scenario, options: R
     if auto_tare and tare_slips is not None:
         w_fit = weight[idx][fit_mask]
         w_fit = float(np.median(w_fit[np.isfinite(w_fit)])) if np.isfinite(w_fit).any() else tare_slips
-        sd_prior = TARE_PRIOR_REL * max(w_fit, 1e3)
+        sd_prior = max(TARE_PRIOR_REL * w_fit, TARE_PRIOR_MIN_N)
         priors = {"tare_N": (tare_slips, sd_prior)}
     try:
         fit = fit_least_squares(residuals, params, priors=priors)
@@ -644,9 +648,14 @@ def replay(logs_or_signals, spans: Sequence[ScenarioSpan] | Scenario, options: R
         notes.append(f"tare: fitted {fit.value('tare_N') / 1e3:.1f} +- {fit.standard_error('tare_N') / 1e3:.1f} kN, "
                      f"in-slips median {tare_slips / 1e3:.1f} kN (difference "
                      f"{(fit.value('tare_N') - tare_slips) / 1e3:+.1f} kN)"
-                     + (f"; the in-slips median was its prior, +- {priors['tare_N'][1] / 1e3:.0f} kN = "
-                        f"{100 * TARE_PRIOR_REL:g} % of the {w_fit / 1e3:.0f} kN buoyed string weight (the uncertainty "
-                        "of an assumed string weight; --tare fit: no prior)" if priors else ""))
+                     + (f"; the in-slips median was its prior, +- {priors['tare_N'][1] / 1e3:.0f} kN "
+                        f"(max of {100 * TARE_PRIOR_REL:g} % of the {w_fit / 1e3:.0f} kN buoyed string weight -- the "
+                        f"uncertainty of an assumed string weight -- and {TARE_PRIOR_MIN_N / 1e3:g} kN; --tare fit: "
+                        "no prior)" if priors else ""))
+        if priors and abs(fit.value("tare_N") - tare_slips) > 3 * priors["tare_N"][1]:
+            notes.append(f"the fitted tare is {abs(fit.value('tare_N') - tare_slips) / priors['tare_N'][1]:.1f} prior "
+                         "standard deviations from the in-slips reading: the data disagree with the assumed string "
+                         "weight or the scenario's string (check the weights, the mud density, the time window)")
     notes.extend(fit.notes)
     return ReplayResult(signals=sig, track=track, spans=spans, options=opts, sensor=sensor, friction=friction, fit=fit,
                         tare_in_slips_N=tare_slips, sample_index=idx, groups=groups, span_index=k_all[idx],

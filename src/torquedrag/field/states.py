@@ -210,14 +210,17 @@ def track_bit_depth(time_s, bit_depth_m, hookload_t_s, hookload_N, block_t_s, bl
                     on_hook_margin_N: float = 100e3, min_valid_m: float = 10.0,
                     max_gap_s: float = 12 * 3600.0) -> tuple[np.ndarray, np.ndarray]:
     """Fill stretches where the logged bit depth is not valid (below ``min_valid_m`` [m]: an
-    uninitialised or reset depth counter, NaN) from the block position, as a rig's depth tracker does:
-    on the hook the bit moves with the block (block up = bit up), in the slips it does not.
+    uninitialised or reset depth counter, NaN) as a rig's depth tracker does: the bit moves only when
+    the string moves on the hook.
 
     Each invalid stretch is walked backward from the first valid depth after it (else forward from the
-    last valid depth before it), at most ``max_gap_s`` from that anchor; "on the hook" is a hookload
-    (nearest reading in time) more than ``on_hook_margin_N`` above ``tare_N``.  A walk stops where the
-    tracked depth would fall below ``min_valid_m`` (the bit at surface).  Returns (depth [m] at
-    ``time_s``, mask of the tracked samples).
+    last valid depth before it), at most ``max_gap_s`` from that anchor.  A step takes the increment of
+    the logged value itself where that moves as a counter does (both values finite and non-zero, a step
+    below 3 m/s: a counter with a wrong or reset reference, which the rig advances only with the string
+    on the hook, e.g. Volve's BITDEP before the crew sets it); else the block's (block up = bit up) when
+    the string is on the hook at both ends of the step -- a hookload (nearest reading in time) more than
+    ``on_hook_margin_N`` above ``tare_N``; else none.  A walk stops where the tracked depth would fall
+    below ``min_valid_m`` (the bit at surface).  Returns (depth [m] at ``time_s``, tracked mask).
     """
     t = np.asarray(time_s, dtype=float)
     d = np.asarray(bit_depth_m, dtype=float).copy()
@@ -235,6 +238,16 @@ def track_bit_depth(time_s, bit_depth_m, hookload_t_s, hookload_N, block_t_s, bl
     k = np.clip(np.searchsorted(th, t), 1, th.size - 1)
     near = np.where(np.abs(th[k - 1] - t) <= np.abs(th[k] - t), k - 1, k)
     on_hook = (hv[near] - tare_N) > on_hook_margin_N
+    raw = np.asarray(bit_depth_m, dtype=float)
+
+    def step(a: int, b: int) -> float:
+        """Depth change [m] from sample a to sample b (adjacent)."""
+        ca, cb = raw[a], raw[b]
+        if np.isfinite(ca) and np.isfinite(cb) and ca != 0.0 and cb != 0.0 and abs(cb - ca) <= 3.0 * abs(t[b] - t[a]):
+            return float(cb - ca)          # the rig's own counter (depth-like: + down)
+        if on_hook[a] and on_hook[b]:
+            return float(-(blk[b] - blk[a]))
+        return 0.0
     i = 0
     n = t.size
     while i < n:
@@ -250,7 +263,9 @@ def track_bit_depth(time_s, bit_depth_m, hookload_t_s, hookload_N, block_t_s, bl
             for m in range(j - 1, i - 1, -1):
                 if t[j] - t[m] > max_gap_s:
                     break
-                if on_hook[m] and on_hook[m + 1]:
+                if m + 1 < j:
+                    cur = cur - step(m, m + 1)
+                elif on_hook[m] and on_hook[m + 1]:   # the step onto the anchor: the block only
                     cur = cur + (blk[m + 1] - blk[m])
                 if cur < min_valid_m:
                     break
@@ -261,7 +276,9 @@ def track_bit_depth(time_s, bit_depth_m, hookload_t_s, hookload_N, block_t_s, bl
             for m in range(i, j):
                 if t[m] - t[i - 1] > max_gap_s:
                     break
-                if on_hook[m] and on_hook[m - 1]:
+                if m - 1 >= i:
+                    cur = cur + step(m - 1, m)
+                elif on_hook[m] and on_hook[m - 1]:   # the step off the anchor: the block only
                     cur = cur - (blk[m] - blk[m - 1])
                 if cur < min_valid_m:
                     break

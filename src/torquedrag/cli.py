@@ -1,4 +1,4 @@
-"""Command line: ``torquedrag solve|cosim|sweep|calibrate ...``.
+"""Command line: ``torquedrag solve|cosim|sweep|calibrate|replay|replay-many ...``.
 
 Errors from bad input become one line on stderr and exit code 2 (``--debug`` shows the
 traceback); subcommands live in ``cli_*.py`` modules, each with ``register(subparsers)``.
@@ -13,7 +13,7 @@ from .errors import TorqueDragError
 
 #: modules contributing subcommands (each defines register(subparsers))
 SUBCOMMAND_MODULES = ("torquedrag.cli_solve", "torquedrag.cli_cosim", "torquedrag.cli_sweep", "torquedrag.cli_witsml",
-                      "torquedrag.cli_replay")
+                      "torquedrag.cli_replay", "torquedrag.cli_replay_many")
 
 
 def _exit_without_finalisation(code: int) -> None:

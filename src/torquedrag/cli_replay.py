@@ -3,15 +3,12 @@ from __future__ import annotations
 
 import json
 import math
-import re
 import sys
 
 from .errors import InputError
 
 #: default of --empty-block (see README "Real data": what the Volve logs support)
 EMPTY_BLOCK_DEFAULT = "auto"
-
-_AT = re.compile(r"^(?P<path>.+?)@(?P<time>\d{4}-\d{2}-\d{2}T[0-9:.]+(?:Z|[+-]\d{2}:?\d{2})?)$")
 
 
 def register(sub) -> None:
@@ -74,33 +71,22 @@ def register(sub) -> None:
     p.set_defaults(func=run_replay_cli)
 
 
-def _time(text: str | None, what: str):
+def _time(text: str | None, what: str, where: str = "command line"):
     if text is None:
         return None
     from .field.logs import parse_utc
 
-    return parse_utc(text, "command line", what)[0]
+    return parse_utc(text, where, what)[0]
 
 
-def parse_scenario_args(items):
-    """``PATH[@ISO]`` items -> ScenarioSpan list (loaded)."""
-    from .field.replay import ScenarioSpan
-    from .scenario import load_scenario
+def parse_scenario_args(items, where: str = "command line", base_dir=None):
+    """``PATH[@ISO]`` items -> ScenarioSpan list (loaded): :func:`torquedrag.field.replay.scenario_spans`."""
+    from .field.replay import scenario_spans
 
-    spans = []
-    for k, item in enumerate(items):
-        m = _AT.match(item)
-        path, start = (m.group("path"), _time(m.group("time"), f"scenario[{k}] start")) if m else (item, None)
-        if start is None:
-            if k > 0:
-                raise InputError("command line", f"scenario[{k}]", item,
-                                 "every scenario after the first needs @ISO-TIME: the time the string changed")
-            start = -math.inf
-        spans.append(ScenarioSpan(load_scenario(path), start, path))
-    return spans
+    return scenario_spans(items, where, base_dir=base_dir)
 
 
-def _tare(text: str):
+def _tare(text: str, where: str = "command line", field: str = "--tare"):
     t = text.strip().lower()
     if t == "auto":
         return None, None
@@ -111,9 +97,9 @@ def _tare(text: str):
     try:
         v = float(text)
     except ValueError:
-        raise InputError("command line", "--tare", text, "expected auto, fit, slips or a weight in N") from None
+        raise InputError(where, field, text, "expected auto, fit, slips or a weight in N") from None
     if not (math.isfinite(v) and v >= 0):
-        raise InputError("command line", "--tare", text, "expected a weight >= 0 N")
+        raise InputError(where, field, text, "expected a weight >= 0 N")
     return v, False
 
 
@@ -161,21 +147,36 @@ def _print_table(summary: dict) -> None:
         out.write(f"note: {n}\n")
 
 
+def replay_options(args, where: str = "command line", field_of=None):
+    """ReplayOptions from the parsed ``replay`` options (argparse dests: fit_until, start, end, tare, ...).
+
+    ``where`` and ``field_of(dest, flag)`` name a bad value in the error (default: the command-line flag).
+    """
+    from .field.replay import ReplayOptions
+
+    def name(dest, flag):
+        return flag if field_of is None else field_of(dest, flag)
+
+    tare, from_slips = _tare(str(args.tare), where, name("tare", "--tare"))
+    return ReplayOptions(fit_until_s=_time(args.fit_until, name("fit_until", "--fit-until"), where),
+                         friction=args.friction, tare_N=tare,
+                         tare_from_slips=from_slips, sheave_efficiency=args.sheave_efficiency, lines=args.lines,
+                         fit_sheave=args.fit_sheave, sensor_position=args.sensor_position,
+                         empty_block=args.empty_block, torque_offset_Nm=args.torque_offset, use_torque=not args.no_torque,
+                         model=args.model, start_s=_time(args.start, name("start", "--from"), where),
+                         end_s=_time(args.end, name("end", "--to"), where))
+
+
 def run_replay_cli(args) -> int:
     from .field.logs import read_logs
-    from .field.replay import ReplayOptions, replay
+    from .field.replay import replay
 
     if args.fmu is not None and args.friction != "one":
         raise InputError("command line", "--fmu", args.friction, "the FMU takes one friction factor: use --friction one")
     if args.online and args.friction != "one":
         raise InputError("command line", "--online", args.friction, "monitoring fits one friction factor: use --friction one")
     spans = parse_scenario_args(args.scenario)
-    tare, from_slips = _tare(args.tare)
-    opts = ReplayOptions(fit_until_s=_time(args.fit_until, "--fit-until"), friction=args.friction, tare_N=tare,
-                         tare_from_slips=from_slips, sheave_efficiency=args.sheave_efficiency, lines=args.lines,
-                         fit_sheave=args.fit_sheave, sensor_position=args.sensor_position,
-                         empty_block=args.empty_block, torque_offset_Nm=args.torque_offset, use_torque=not args.no_torque,
-                         model=args.model, start_s=_time(args.start, "--from"), end_s=_time(args.end, "--to"))
+    opts = replay_options(args)
     logs = read_logs(args.log)
     res = replay(logs, spans, opts)
     summary = res.summary()

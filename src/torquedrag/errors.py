@@ -23,6 +23,17 @@ class InputError(TorqueDragError, ValueError):
             shown = shown[:77] + "..."
         super().__init__(f"{self.where}: {self.field} = {shown}: {self.expected}")
 
+    def __reduce__(self):
+        # picklable (dask processes / distributed workers send errors back): rebuilt without __init__
+        return _rebuild_error, (type(self), self.args, self.__dict__)
+
+
+def _rebuild_error(cls, args, state):
+    e = cls.__new__(cls)
+    Exception.__init__(e, *args)
+    e.__dict__.update(state)
+    return e
+
 
 class SolverError(TorqueDragError, RuntimeError):
     """The model could not produce a finite, meaningful result for valid inputs."""

@@ -340,16 +340,16 @@ def _run_distributed(job, chunks, client, progress: ProgressFn | None, total: in
     return out
 
 
-def _client_for(address: str):
+def _client_for(address: str, where: str = "sweep"):
     try:
         import distributed
     except ImportError:  # pragma: no cover - in the 'sweep' extra
-        raise InputError("sweep", "scheduler", address,
+        raise InputError(where, "scheduler", address,
                          "a cluster address needs dask.distributed: pip install 'torquedrag[sweep]'") from None
     try:
         return distributed.Client(address, timeout=10, set_as_default=False)
     except (OSError, TimeoutError, ValueError) as e:
-        raise InputError("sweep", "scheduler", address,
+        raise InputError(where, "scheduler", address,
                          f"cannot connect to a dask scheduler there ({type(e).__name__}: {e}); expected an address "
                          f"like tcp://host:8786, or one of {', '.join(LOCAL_SCHEDULERS)}") from None
 

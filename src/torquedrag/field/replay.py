@@ -15,6 +15,7 @@ sensor are shared (same hole, same rig).
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field, replace
 from typing import Mapping, Sequence
 
@@ -31,7 +32,8 @@ from .states import (CODE, GROUP, OPERATION, STATES, RigSignals, StateThresholds
                      detect_states, empty_block_direction, estimate_tare_from_slips, initial_tare)
 
 __all__ = ["ScenarioSpan", "ReplayOptions", "ReplayResult", "signals_from_logs", "replay", "error_stats",
-           "REPORT_GROUPS", "FRICTION_MODES"]
+           "REPORT_GROUPS", "FRICTION_MODES", "scenario_spans", "ReplayJob", "ReplayBatch", "replay_batch",
+           "replay_many"]
 
 #: steady samples with the bit shallower than this are not modelled (depth resets, string out of hole) [m]
 MIN_BIT_DEPTH_m = 10.0
@@ -693,6 +695,47 @@ def broomstick_lines(res: ReplayResult, mus: Sequence[float] = (0.1, 0.2, 0.3, 0
 
 # --------------------------------------------------------------------------- many windows / wells on dask
 
+#: ``PATH@ISO-TIME``: a scenario that describes the string from that time on
+_SCENARIO_AT = re.compile(r"^(?P<path>.+?)@(?P<time>\d{4}-\d{2}-\d{2}T[0-9:.]+(?:Z|[+-]\d{2}:?\d{2})?)$")
+
+
+def split_scenario_arg(item: str) -> tuple[str, str | None]:
+    """``PATH[@ISO-TIME]`` -> (PATH, ISO-TIME or None); the time is not parsed."""
+    m = _SCENARIO_AT.match(item)
+    return (m.group("path"), m.group("time")) if m else (item, None)
+
+
+def scenario_spans(items: Sequence[str], where: str = "command line", field_name: str = "scenario",
+                   base_dir=None) -> list[ScenarioSpan]:
+    """``PATH[@ISO-TIME]`` texts -> loaded :class:`ScenarioSpan` list (start POSIX s; the first may omit it).
+
+    Every scenario after the first needs its start time (when the string changed).  Relative paths are
+    taken from ``base_dir`` when given; errors name ``where`` and ``field_name[k]``.
+    """
+    from pathlib import Path
+
+    from ..scenario import load_scenario
+    from .logs import parse_utc
+
+    if isinstance(items, str):
+        items = [items]
+    spans = []
+    for k, item in enumerate(items):
+        if not isinstance(item, str) or not item.strip():
+            raise InputError(where, f"{field_name}[{k}]", item, "expected a scenario file name, PATH or PATH@ISO-TIME")
+        path, when = split_scenario_arg(item)
+        start = parse_utc(when, where, f"{field_name}[{k}] start")[0] if when is not None else None
+        if start is None:
+            if k > 0:
+                raise InputError(where, f"{field_name}[{k}]", item,
+                                 "every scenario after the first needs @ISO-TIME: the time the string changed")
+            start = -math.inf
+        if base_dir is not None and not Path(path).is_absolute():
+            path = str(Path(base_dir) / path)
+        spans.append(ScenarioSpan(load_scenario(path), start, path))
+    return spans
+
+
 @dataclass(frozen=True)
 class ReplayJob:
     """One replay of a batch: log paths, scenario arguments (``PATH[@ISO]`` texts) and options."""
@@ -703,32 +746,136 @@ class ReplayJob:
     label: str = ""
 
 
+@dataclass(frozen=True)
+class ReplayBatch:
+    """The summaries of a batch (in job order, each with its ``label``), where it ran and how long it took [s]."""
+
+    summaries: tuple[dict, ...]
+    scheduler: str
+    elapsed_s: float
+
+
 def _run_job(job: ReplayJob) -> dict:
-    from ..cli_replay import parse_scenario_args
+    """Read the job's logs, load its scenarios, replay; the summary with the label.  Errors name the job."""
+    from ..errors import TorqueDragError
     from .logs import read_logs
 
-    res = replay(read_logs(list(job.logs)), parse_scenario_args(list(job.scenarios)), job.options)
+    try:
+        res = replay(read_logs(list(job.logs)), scenario_spans(list(job.scenarios)), job.options)
+    except InputError as e:
+        if not job.label:
+            raise
+        raise InputError(f"job {job.label!r}: {e.where}", e.field, e.value, e.expected) from None
+    except TorqueDragError as e:
+        if not job.label:
+            raise
+        raise type(e)(f"job {job.label!r}: {e}") from None
     out = res.summary()
     out["label"] = job.label
     return out
 
 
-def replay_many(jobs: Sequence[ReplayJob], scheduler: str = "threads"):
-    """Run independent replays (windows, wells) as dask tasks; returns their summaries in order.
-
-    ``scheduler``: a local dask scheduler (``threads``, ``processes``, ``sync``) or a dask.distributed
-    scheduler address (``tcp://host:8786``), as ``torquedrag sweep`` takes it.  Each task reads its own
-    logs and prepares its own scenarios (replays are independent: nothing is shared between tasks).
-    """
+def _local_compute(jobs, scheduler: str, num_workers: int | None, progress) -> list[dict]:
     import dask
+    from dask.callbacks import Callback
+
+    prefix = "torquedrag-replay-job-"
+    tasks = [dask.delayed(_run_job, pure=False)(j, dask_key_name=f"{prefix}{k}") for k, j in enumerate(jobs)]
+    kw = {"scheduler": scheduler}
+    if num_workers is not None and scheduler != "sync":
+        kw["num_workers"] = int(num_workers)
+
+    def posttask(key, result, dsk, state, worker_id):
+        if progress is not None and isinstance(key, str) and key.startswith(prefix):
+            progress(result)
+
+    with Callback(posttask=posttask):
+        return list(dask.compute(*tasks, **kw))
+
+
+def replay_batch(jobs: Sequence[ReplayJob], scheduler=None, *, num_workers: int | None = None,
+                 progress=None) -> ReplayBatch:
+    """Run independent replays (windows, wells) as dask tasks, one task per job; summaries in job order.
+
+    ``scheduler`` as :func:`torquedrag.sweep.run_sweep` takes it: None or ``"auto"`` (default: the first job
+    here, timed; the rest on local processes when that is predicted to save more than the ~1.5 s pool
+    start-up per process, ``sweep.AUTO_PROCESS_GAIN_s``, else local threads), ``"threads"``, ``"processes"``,
+    ``"sync"``, a dask.distributed address (``tcp://host:8786``) or a ``distributed.Client``.  Each task
+    reads its own logs and loads its own scenarios (nothing is shared; on a cluster the workers must see
+    the files at the same paths).  ``num_workers``: local pool size (default: the CPU count, at most one
+    per job).  ``progress(summary)`` is called as each job finishes.
+    """
+    import os
+    import time
+
     from .. import sweep
 
-    tasks = [dask.delayed(_run_job, pure=False)(j) for j in jobs]
-    s = (scheduler or "threads").strip().lower()
-    if s in ("threads", "processes", "sync", "synchronous"):
-        return list(dask.compute(*tasks, scheduler="sync" if s == "synchronous" else s))
-    client = sweep._client_for(scheduler)
+    jobs = list(jobs)
+    for k, j in enumerate(jobs):
+        if not isinstance(j, ReplayJob):
+            raise InputError("replay_many", f"jobs[{k}]", type(j).__name__, "expected a ReplayJob")
+    client, own_client = None, False
+    if scheduler is None or (isinstance(scheduler, str) and scheduler.strip().lower() == "auto"):
+        scheduler = "auto"
+    elif sweep._is_client(scheduler):
+        client = scheduler
+    elif isinstance(scheduler, str) and scheduler.strip().lower() in sweep.LOCAL_SCHEDULERS + ("synchronous",
+                                                                                             "single-threaded"):
+        scheduler = scheduler.strip().lower()
+        scheduler = "sync" if scheduler in ("synchronous", "single-threaded") else scheduler
+    elif isinstance(scheduler, str) and scheduler.strip():
+        client, own_client = sweep._client_for(scheduler.strip(), where="replay-many"), True
+    else:
+        raise InputError("replay-many", "scheduler", scheduler,
+                         f"expected 'auto', one of {', '.join(sweep.LOCAL_SCHEDULERS)}, a dask scheduler address "
+                         "(tcp://host:8786) or a distributed.Client")
+    if num_workers is not None and (isinstance(num_workers, bool) or not isinstance(num_workers, int) or num_workers < 1):
+        raise InputError("replay-many", "workers", num_workers, "expected a whole number >= 1")
+    t0 = time.perf_counter()
+    out: list[dict] = []
     try:
-        return list(client.gather(client.compute(tasks)))
+        if not jobs:
+            label = "nothing to run (no jobs)"
+        elif client is not None:
+            nthreads = sum(client.nthreads().values()) or 1
+            label = f"distributed {client.scheduler.address} ({len(client.nthreads())} workers, {nthreads} threads)"
+            from distributed import as_completed
+
+            futures = [client.submit(_run_job, j, pure=False) for j in jobs]
+            try:
+                for fut in as_completed(futures, loop=client.loop):
+                    if progress is not None:
+                        progress(fut.result())
+                out = [f.result() for f in futures]
+            finally:
+                client.cancel(futures)
+        else:
+            label, rest = "", jobs
+            if scheduler == "auto":
+                # as the sweep's pilot chunk: the first job here (it also loads the kernels), then processes
+                # only if the rest would take long enough to pay for the pool start-up
+                tp = time.perf_counter()
+                out = [_run_job(jobs[0])]
+                if progress is not None:
+                    progress(out[0])
+                per_job = time.perf_counter() - tp
+                rest = jobs[1:]
+                workers = max(1, min(num_workers or os.cpu_count() or 1, len(rest) or 1))
+                gain_s = per_job * len(rest) * (1.0 - 1.0 / workers)
+                scheduler = "processes" if workers > 1 and gain_s > sweep.AUTO_PROCESS_GAIN_s else "threads"
+                label = "auto: this process (first job), then "
+            if rest:
+                workers = 1 if scheduler == "sync" else max(1, min(num_workers or os.cpu_count() or 1, len(rest)))
+                label += f"local {scheduler} ({workers} worker{'s' if workers != 1 else ''})"
+                out += _local_compute(rest, scheduler, None if scheduler == "sync" else workers, progress)
+            else:
+                label = "auto: this process (a single job)"
     finally:
-        client.close()
+        if own_client:
+            client.close()
+    return ReplayBatch(tuple(out), label, time.perf_counter() - t0)
+
+
+def replay_many(jobs: Sequence[ReplayJob], scheduler=None, **kw) -> list[dict]:
+    """:func:`replay_batch`'s summaries (in job order, each with its ``label``)."""
+    return list(replay_batch(jobs, scheduler, **kw).summaries)

@@ -112,6 +112,19 @@ def test_threads_sync_and_auto_give_identical_results(batch):
     assert "threads" in thr.scheduler and "sync" in syn.scheduler and auto.scheduler.startswith("auto: ")
     assert thr.summaries == syn.summaries == auto.summaries
     assert replay_many(jobs[:1], "auto")[0] == syn.summaries[0]   # one job: this process
+    assert "threads" in auto.scheduler    # two short jobs: the second alone cannot pay for a process pool
+
+
+def test_auto_takes_processes_when_the_pilot_predicts_a_gain(batch, monkeypatch):
+    from torquedrag.cli_replay_many import read_jobs
+    from torquedrag.field import replay as fr
+
+    d, _ = batch
+    jobs = read_jobs(d / "jobs.toml")
+    monkeypatch.setattr(fr, "AUTO_PROCESS_GAIN_s", 0.0)     # any predicted gain pays (the real one: ~3.5 s start-up)
+    res = fr.replay_batch(jobs + jobs[:1], num_workers=2)
+    assert res.scheduler == "auto: this process (first job), then local processes (2 workers)"
+    assert list(res.summaries) == fr.replay_many(jobs + jobs[:1], "sync")
 
 
 def test_distributed_scheduler_address_same_results(batch, capsys):
@@ -190,7 +203,7 @@ def test_jobs_file_structure_errors(tmp_path, capsys, text, needle):
 
 def test_bad_scheduler_is_one_line(batch, capsys):
     d, _ = batch
-    assert main(["replay-many", str(d / "jobs.toml"), "--scheduler", "tcp://127.0.0.1:1"]) == 2
+    assert main(["replay-many", str(d / "jobs.toml"), "--scheduler", "thread"]) == 2   # a typo, not an address
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("torquedrag: error: replay-many: scheduler"), err
 

@@ -695,6 +695,12 @@ def broomstick_lines(res: ReplayResult, mus: Sequence[float] = (0.1, 0.2, 0.3, 0
 
 # --------------------------------------------------------------------------- many windows / wells on dask
 
+#: replay_batch 'auto' runs the jobs after the first on local processes only when that is predicted to save more
+#: than this [s]: a process pool with the replay stack (numpy, scipy, the field modules, the numba kernel cache)
+#: takes ~3.5 s to start (measured on 2 cores, 2026-12), twice that as margin; threads do not run replays in
+#: parallel (the compiled kernel holds the GIL, and most of a replay is Python)
+AUTO_PROCESS_GAIN_s = 8.0
+
 #: ``PATH@ISO-TIME``: a scenario that describes the string from that time on
 _SCENARIO_AT = re.compile(r"^(?P<path>.+?)@(?P<time>\d{4}-\d{2}-\d{2}T[0-9:.]+(?:Z|[+-]\d{2}:?\d{2})?)$")
 
@@ -798,8 +804,8 @@ def replay_batch(jobs: Sequence[ReplayJob], scheduler=None, *, num_workers: int 
     """Run independent replays (windows, wells) as dask tasks, one task per job; summaries in job order.
 
     ``scheduler`` as :func:`torquedrag.sweep.run_sweep` takes it: None or ``"auto"`` (default: the first job
-    here, timed; the rest on local processes when that is predicted to save more than the ~1.5 s pool
-    start-up per process, ``sweep.AUTO_PROCESS_GAIN_s``, else local threads), ``"threads"``, ``"processes"``,
+    here, timed, as the sweep's pilot chunk; the rest on local processes when that is predicted to save more
+    than :data:`AUTO_PROCESS_GAIN_s`, else local threads), ``"threads"``, ``"processes"``,
     ``"sync"``, a dask.distributed address (``tcp://host:8786``) or a ``distributed.Client``.  Each task
     reads its own logs and loads its own scenarios (nothing is shared; on a cluster the workers must see
     the files at the same paths).  ``num_workers``: local pool size (default: the CPU count, at most one
@@ -823,7 +829,7 @@ def replay_batch(jobs: Sequence[ReplayJob], scheduler=None, *, num_workers: int 
                                                                                              "single-threaded"):
         scheduler = scheduler.strip().lower()
         scheduler = "sync" if scheduler in ("synchronous", "single-threaded") else scheduler
-    elif isinstance(scheduler, str) and scheduler.strip():
+    elif isinstance(scheduler, str) and ":" in scheduler:   # tcp://host:8786, host:8786
         client, own_client = sweep._client_for(scheduler.strip(), where="replay-many"), True
     else:
         raise InputError("replay-many", "scheduler", scheduler,
@@ -862,7 +868,7 @@ def replay_batch(jobs: Sequence[ReplayJob], scheduler=None, *, num_workers: int 
                 rest = jobs[1:]
                 workers = max(1, min(num_workers or os.cpu_count() or 1, len(rest) or 1))
                 gain_s = per_job * len(rest) * (1.0 - 1.0 / workers)
-                scheduler = "processes" if workers > 1 and gain_s > sweep.AUTO_PROCESS_GAIN_s else "threads"
+                scheduler = "processes" if workers > 1 and gain_s > AUTO_PROCESS_GAIN_s else "threads"
                 label = "auto: this process (first job), then "
             if rest:
                 workers = 1 if scheduler == "sync" else max(1, min(num_workers or os.cpu_count() or 1, len(rest)))

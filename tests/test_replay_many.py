@@ -112,7 +112,8 @@ def test_threads_sync_and_auto_give_identical_results(batch):
     assert "threads" in thr.scheduler and "sync" in syn.scheduler and auto.scheduler.startswith("auto: ")
     assert thr.summaries == syn.summaries == auto.summaries
     assert replay_many(jobs[:1], "auto")[0] == syn.summaries[0]   # one job: this process
-    assert "threads" in auto.scheduler    # two short jobs: the second alone cannot pay for a process pool
+    # two short jobs: the second alone cannot pay for a process pool, and threads are slower than one by one
+    assert auto.scheduler == "auto: this process (first job), then local sync (1 worker)"
 
 
 def test_auto_takes_processes_when_the_pilot_predicts_a_gain(batch, monkeypatch):

@@ -45,8 +45,9 @@ def register(sub) -> None:
                     "replay` with the same options. Format: docs/field.md, 'Many windows or wells'.")
     p.add_argument("jobs", metavar="JOBS.toml", help="jobs file: [defaults] and [[job]] tables")
     p.add_argument("--scheduler", default="auto", metavar="auto|threads|processes|sync|ADDRESS",
-                   help="auto (default: the first job here, then local processes when the rest is long enough to "
-                        "pay for the pool start-up, else threads), threads, processes, sync, or a dask.distributed "
+                   help="auto (default: the first job here, timed, then local processes when the rest is long "
+                        "enough to pay for the pool start-up, else the rest here too), threads, processes, sync, or a "
+                        "dask.distributed "
                         "scheduler address (tcp://host:8786; the workers must see the files at the same paths)")
     p.add_argument("--workers", type=int, metavar="N", help="local pool size (default: CPU count, at most one per job)")
     p.add_argument("--json", action="store_true",

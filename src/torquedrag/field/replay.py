@@ -697,8 +697,9 @@ def broomstick_lines(res: ReplayResult, mus: Sequence[float] = (0.1, 0.2, 0.3, 0
 
 #: replay_batch 'auto' runs the jobs after the first on local processes only when that is predicted to save more
 #: than this [s]: a process pool with the replay stack (numpy, scipy, the field modules, the numba kernel cache)
-#: takes ~3.5 s to start (measured on 2 cores, 2026-12), twice that as margin; threads do not run replays in
-#: parallel (the compiled kernel holds the GIL, and most of a replay is Python)
+#: takes ~3.5 s to start (measured on 2 cores, 2026-12), twice that as margin.  Else they run here, one after
+#: the other ('sync'): threads do not run replays in parallel (the compiled kernel holds the GIL, and most of a
+#: replay is Python) and were ~20 % slower than sync on the three Volve jobs (13.4 / 12.9 s vs 10.8 / 11.0 s)
 AUTO_PROCESS_GAIN_s = 8.0
 
 #: ``PATH@ISO-TIME``: a scenario that describes the string from that time on
@@ -805,7 +806,7 @@ def replay_batch(jobs: Sequence[ReplayJob], scheduler=None, *, num_workers: int 
 
     ``scheduler`` as :func:`torquedrag.sweep.run_sweep` takes it: None or ``"auto"`` (default: the first job
     here, timed, as the sweep's pilot chunk; the rest on local processes when that is predicted to save more
-    than :data:`AUTO_PROCESS_GAIN_s`, else local threads), ``"threads"``, ``"processes"``,
+    than :data:`AUTO_PROCESS_GAIN_s`, else here one after the other), ``"threads"``, ``"processes"``,
     ``"sync"``, a dask.distributed address (``tcp://host:8786``) or a ``distributed.Client``.  Each task
     reads its own logs and loads its own scenarios (nothing is shared; on a cluster the workers must see
     the files at the same paths).  ``num_workers``: local pool size (default: the CPU count, at most one
@@ -868,7 +869,7 @@ def replay_batch(jobs: Sequence[ReplayJob], scheduler=None, *, num_workers: int 
                 rest = jobs[1:]
                 workers = max(1, min(num_workers or os.cpu_count() or 1, len(rest) or 1))
                 gain_s = per_job * len(rest) * (1.0 - 1.0 / workers)
-                scheduler = "processes" if workers > 1 and gain_s > AUTO_PROCESS_GAIN_s else "threads"
+                scheduler = "processes" if workers > 1 and gain_s > AUTO_PROCESS_GAIN_s else "sync"
                 label = "auto: this process (first job), then "
             if rest:
                 workers = 1 if scheduler == "sync" else max(1, min(num_workers or os.cpu_count() or 1, len(rest)))

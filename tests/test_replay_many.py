@@ -37,7 +37,7 @@ friction = "one"
 
 [[job]]
 label = "pick-ups"
-fit_until = "{fit_until}"
+fit_until = {fit_until}       # a TOML date-time (a text works too)
 tare = "slips"
 
 [[job]]
@@ -165,6 +165,8 @@ BAD = [
     ('tare = "heavy"', "tare = 'heavy'"),
     ("online = true", "torquedrag replay"),                              # a per-run option
     ('scenario = ["SC", "SC"]', "@ISO-TIME"),
+    ('scenario = ["nope.toml"]', "job[1]: " + "/"),                      # names the job, then the file
+    ('scenario = ["SC@2016-13-01T00:00Z"]', "scenario[0] start"),
     ('label = "all"', "own"),                                             # duplicate label
     ("sheave_efficiency = 0.98", "empty_block"),                          # a ReplayOptions conflict
     ("log = [", "TOML"),                                                  # syntax

@@ -197,7 +197,12 @@ def read_jobs(path) -> list:
                 else:
                     sp, when = split_scenario_arg(item)
                     dest.append(_resolve(sp, base) + (f"@{when}" if when is not None else ""))
-        scenario_spans(scen, where)  # loads each scenario: its errors now, not in a task
+        try:
+            scenario_spans(scen, where)  # loads each scenario: its errors now, not in a task
+        except InputError as e:
+            if e.where.startswith(str(p)):
+                raise
+            raise InputError(f"{where}: {e.where}", e.field, e.value, e.expected) from None
         flags = {a.dest: key for key, a in actions.items()}
         try:
             opts = replay_options(argparse.Namespace(**values), where, lambda dest, flag: flags.get(dest, dest))

@@ -226,6 +226,8 @@ def test_field_layer_does_not_import_the_cli(j_well):
     spans = cli_replay.parse_scenario_args([str(j_well), f"{j_well}@2016-10-04T17:00Z"])   # the thin alias
     assert [s.label for s in spans] == [str(j_well)] * 2 and spans[1].start_s == 1475600400.0
     assert fr.split_scenario_arg("a.toml@2016-10-04T17:00Z") == ("a.toml", "2016-10-04T17:00Z")
+    rel = fr.scenario_spans([Path(j_well).name], base_dir=Path(j_well).parent)   # relative to a folder
+    assert rel[0].label == str(j_well) and rel[0].start_s == float("-inf")
     assert fr.split_scenario_arg("dir@x/a.toml") == ("dir@x/a.toml", None)
 
 

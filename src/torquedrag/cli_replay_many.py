@@ -128,7 +128,7 @@ def read_jobs(path) -> list:
     from .field.replay import ReplayJob, scenario_spans, split_scenario_arg
 
     p = Path(path)
-    if not p.is_file():
+    if not p.exists() or p.is_dir():
         raise InputError(str(p), "file", str(p), "jobs file not found (expected a TOML file with [[job]] tables)")
     try:
         data = tomllib.loads(p.read_bytes().decode("utf-8"))

@@ -218,6 +218,8 @@ def test_repository_scenarios_pass_the_checks():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         for p in sorted((ROOT / "scenarios").glob("*/*.toml")) + sorted((ROOT / "tests" / "data").glob("*.toml")):
+            if "\n[[job]]" in p.read_text():
+                continue  # a `torquedrag replay-many` jobs file, not a scenario (tests/test_replay_many.py)
             td.load_scenario(p)
 
 

@@ -168,7 +168,7 @@ BAD = [
     ('scenario = ["nope.toml"]', "job[1]: " + "/"),                      # names the job, then the file
     ('scenario = ["SC@2016-13-01T00:00Z"]', "scenario[0] start"),
     ('label = "all"', "own"),                                             # duplicate label
-    ("sheave_efficiency = 0.98", "empty_block"),                          # a ReplayOptions conflict
+    ('sheave_efficiency = 0.98\nempty_block = "speed"', "empty_block"),  # a ReplayOptions conflict
     ("log = [", "TOML"),                                                  # syntax
 ]
 

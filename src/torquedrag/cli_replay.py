@@ -53,6 +53,10 @@ def register(sub) -> None:
                         "proportional to the load, per direction and linear in the block speed; off = none; "
                         "auto = speed when the logs have a block position, else off "
                         f"(default {EMPTY_BLOCK_DEFAULT})")
+    p.add_argument("--track-depth", action="store_true",
+                   help="where the logged bit depth is reset or not initialised (below 10 m), track it from the block "
+                        "position (on the hook the bit moves with the block, in the slips it does not), anchored on "
+                        "the nearest valid depth within 12 h")
     p.add_argument("--torque-offset", type=float, metavar="NM",
                    help="torque gauge zero [N.m] (default: median torque on the hook without rotation)")
     p.add_argument("--no-torque", action="store_true", help="fit hookloads only")
@@ -164,7 +168,7 @@ def replay_options(args, where: str = "command line", field_of=None):
                          fit_sheave=args.fit_sheave, sensor_position=args.sensor_position,
                          empty_block=args.empty_block, torque_offset_Nm=args.torque_offset, use_torque=not args.no_torque,
                          model=args.model, start_s=_time(args.start, name("start", "--from"), where),
-                         end_s=_time(args.end, name("end", "--to"), where))
+                         end_s=_time(args.end, name("end", "--to"), where), track_depth=args.track_depth)
 
 
 def run_replay_cli(args) -> int:

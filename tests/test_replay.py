@@ -358,3 +358,45 @@ def test_bit_depth_tracked_from_the_block_where_the_log_lost_it(j_well):
     # transition the tracker cannot resolve, so that sample's speed history looks unsteady)
     assert len(off.sample_index) < len(back.sample_index) and len(back.sample_index) >= len(full.sample_index) - 3
     assert abs(back.fit.value("mu") - 0.25) < 3 * back.fit.standard_error("mu") + 2e-3
+
+
+def test_track_depth_through_the_log_readers(j_well, tmp_path):
+    """End to end from CSV logs: the fine log carries the block position and a depth counter that is
+    not initialised for the first stands; `replay(read_logs(...), track_depth=True)` models those stands
+    (the main log's depths filled from the tracked fine record), `track_depth=False` skips them with a
+    note naming the option."""
+    from torquedrag.field.hookload_model import HookloadSensor
+    from torquedrag.field.logs import read_logs
+
+    truth = HookloadSensor(tare_N=TARE)
+    seq = tuple((lab, 240, *rest) if lab == "in_slips" else (lab, dur, *rest) for lab, dur, *rest in TRIPS)
+    sig, _, bounds = synthetic_run(j_well, seq=seq, mu=0.25, noise_N=3e3, seed=9, sensor=truth)
+    sig = _with_empty_block_sweeps(sig, bounds, seq, truth)
+    t_valid = bounds[6]
+    offset = float(sig.bit_depth_m.max()) - 5.0
+    folder = tmp_path / "logs"
+    folder.mkdir()
+    with open(folder / "main.csv", "w") as f:
+        f.write("time,hookload_N,bit_depth_m,surface_rpm,surface_torque_Nm,hole_depth_m\n")
+        for i in range(len(sig)):
+            d = sig.bit_depth_m[i] - (offset if sig.time_s[i] < t_valid else 0.0)
+            f.write(f"{format_utc(sig.time_s[i])},{sig.hookload_N[i]:.3f},{d:.6f},{sig.rpm[i]:.3f},"
+                    f"{sig.surface_torque_Nm[i]:.3f},{sig.hole_depth_m[i]:.3f}\n")
+    ts, ds = sig.velocity_source
+    tb, pb = sig.block_source
+    with open(folder / "fine.csv", "w") as f:
+        f.write("time,bit_depth_m,block_position_m\n")
+        for t, d in zip(ts, ds):
+            f.write(f"{format_utc(t)},{d - (offset if t < t_valid else 0.0):.6f},{np.interp(t, tb, pb):.6f}\n")
+    logs = read_logs([str(folder)])
+    sc = td.load_scenario(j_well)
+    off = replay(logs, ScenarioSpan(sc), ReplayOptions(tare_from_slips=True))
+    on = replay(logs, ScenarioSpan(sc), ReplayOptions(tare_from_slips=True, track_depth=True))
+    full = replay(sig, ScenarioSpan(sc), ReplayOptions(tare_from_slips=True))
+    assert any("--track-depth" in n for n in off.notes)
+    assert any("bit depth tracked" in n for n in on.notes) and on.signals.extra["depth_tracked"] > 0
+    assert len(off.sample_index) < len(on.sample_index) >= len(full.sample_index) - 3
+    early = on.time_s < t_valid
+    assert early.any()
+    true_d = np.interp(on.time_s[early], ts, ds)
+    assert np.max(np.abs(on.bit_depth_m[early] - true_d) / true_d) < 0.01

@@ -16,7 +16,8 @@ def register(sub) -> None:
         "replay", help="replay rig time logs (WITSML/CSV) through the model: states, friction fit, predicted hookload",
         description="Detects the rig state of every sample (in slips, tripping, reaming, rotating, drilling, "
                     "circulating) and keeps the steady ones; fits the friction factor(s) and the hookload measurement "
-                    "model (tare, optionally the sheave efficiency) on the samples up to --fit-until and predicts "
+                    "model (tare with the in-slips reading as prior, the indicator's speed-dependent error from the "
+                    "empty block, optionally a sheave efficiency) on the samples up to --fit-until and predicts "
                     "every steady sample. Errors per state (RMS, bias, max) for the fit and the held-out samples, "
                     "beside the service company's expected hookload (TRIPEXPHKLD) where the logs have it.")
     p.add_argument("scenario", nargs="+", metavar="SCENARIO[@ISO-TIME]",

@@ -161,20 +161,39 @@ def stage(script: Path, scenario_stage: tuple[Path, dict, object], tmp: Path) ->
     return files + [tmp / MANIFEST], manifest
 
 
+def read_entries(fmu: Path) -> dict[str, bytes]:
+    """Every member of the zip ``fmu``: name -> bytes."""
+    with zipfile.ZipFile(fmu) as z:
+        return {n: z.read(n) for n in z.namelist()}
+
+
+def write_entries(fmu: Path, entries: dict[str, bytes], *, fixed_stamps: bool = True) -> None:
+    """Rewrite ``fmu`` (via a temporary file) with ``entries`` in sorted order; ``fixed_stamps``: every
+    member dated 1980-01-01 with mode 0644 (a reproducible archive)."""
+    tmp = fmu.with_suffix(".fmu.tmp")
+    with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
+        for name in sorted(entries):
+            if fixed_stamps:
+                info = zipfile.ZipInfo(name, date_time=(1980, 1, 1, 0, 0, 0))
+                info.compress_type = zipfile.ZIP_DEFLATED
+                info.external_attr = 0o644 << 16
+                z.writestr(info, entries[name])
+            else:
+                z.writestr(name, entries[name])
+    tmp.replace(fmu)
+
+
 def finish_model_description(fmu: Path, script: Path, manifest: dict) -> None:
     """Replace pythonfmu's modelDescription.xml in ``fmu`` with the trusted one (torquedrag.fmi.modeldescription)."""
     from torquedrag.fmi.modeldescription import ModelDescriptionError, rewrite
 
-    with zipfile.ZipFile(fmu) as z:
-        entries = {n: z.read(n) for n in z.namelist()}
+    entries = read_entries(fmu)
     try:
         entries["modelDescription.xml"] = rewrite(entries["modelDescription.xml"],
                                                   read_literal(script, "FMI_DECLARATIONS"), manifest)
     except ModelDescriptionError as e:
         raise BuildError(f"{script}: {e}") from None
-    with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as z:
-        for name, body in entries.items():
-            z.writestr(name, body)
+    write_entries(fmu, entries, fixed_stamps=False)   # normalize() fixes order and stamps at the end
 
 
 def build_options(script: Path) -> dict:
@@ -184,8 +203,7 @@ def build_options(script: Path) -> dict:
 
 def normalize(fmu: Path) -> str:
     """Rewrite ``fmu`` with sorted entries, fixed timestamps and a content-hash GUID; returns the GUID."""
-    with zipfile.ZipFile(fmu) as z:
-        entries = {n: z.read(n) for n in z.namelist()}
+    entries = read_entries(fmu)
     md = entries["modelDescription.xml"].decode("utf-8")
     epoch = os.environ.get("SOURCE_DATE_EPOCH")
     if epoch:
@@ -198,14 +216,7 @@ def normalize(fmu: Path) -> str:
         h.update(name.encode() + b"\0" + body + b"\0")
     guid = str(uuid.uuid5(_GUID_NS, h.hexdigest()))
     entries["modelDescription.xml"] = re.sub(r'guid="[^"]*"', f'guid="{guid}"', md, count=1).encode("utf-8")
-    tmp = fmu.with_suffix(".fmu.tmp")
-    with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
-        for name in sorted(entries):
-            info = zipfile.ZipInfo(name, date_time=(1980, 1, 1, 0, 0, 0))
-            info.compress_type = zipfile.ZIP_DEFLATED
-            info.external_attr = 0o644 << 16
-            z.writestr(info, entries[name])
-    tmp.replace(fmu)
+    write_entries(fmu, entries)
     return guid
 
 
@@ -295,8 +306,7 @@ def compile_native(work: Path, echo=print) -> Path:
 
 def native_binary(fmu: Path, so: Path) -> None:
     """Put our binary in place of pythonfmu's linux64 one; add resources/fmi2_bridge.py and python.json."""
-    with zipfile.ZipFile(fmu) as z:
-        entries = {n: z.read(n) for n in z.namelist()}
+    entries = read_entries(fmu)
     root = ET.fromstring(entries["modelDescription.xml"])
     model_id = root.find("CoSimulation").get("modelIdentifier")
     for name in [n for n in entries if n.startswith("binaries/linux64/")]:
@@ -304,26 +314,14 @@ def native_binary(fmu: Path, so: Path) -> None:
     entries[f"binaries/linux64/{model_id}.so"] = so.read_bytes()
     entries["resources/fmi2_bridge.py"] = (NATIVE_SRC / "fmi2_bridge.py").read_bytes()
     entries["resources/python.json"] = (json.dumps(python_record(), indent=2, ensure_ascii=False) + "\n").encode()
-    tmp = fmu.with_suffix(".fmu.tmp")
-    with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
-        for name in sorted(entries):
-            z.writestr(name, entries[name])
-    tmp.replace(fmu)
+    write_entries(fmu, entries, fixed_stamps=False)   # normalize() fixes the stamps next
 
 
 def embed_model_description(fmu: Path) -> None:
     """Copy the final modelDescription.xml to resources/ for the bridge (fmpy extracts only binaries/ and resources/)."""
-    with zipfile.ZipFile(fmu) as z:
-        entries = {n: z.read(n) for n in z.namelist()}
+    entries = read_entries(fmu)
     entries["resources/modelDescription.xml"] = entries["modelDescription.xml"]
-    tmp = fmu.with_suffix(".fmu.tmp")
-    with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
-        for name in sorted(entries):
-            info = zipfile.ZipInfo(name, date_time=(1980, 1, 1, 0, 0, 0))
-            info.compress_type = zipfile.ZIP_DEFLATED
-            info.external_attr = 0o644 << 16
-            z.writestr(info, entries[name])
-    tmp.replace(fmu)
+    write_entries(fmu, entries)
 
 
 def describe(fmu: Path) -> list[dict]:

@@ -54,16 +54,8 @@ from __future__ import annotations
 import math
 import os
 
-try:  # optional compiled kernel
-    import numba as _numba
-    from numba import njit as _njit
-    HAVE_NUMBA = True
-except Exception:  # pragma: no cover - numba missing
-    _numba = None
-    HAVE_NUMBA = False
-
-#: True when the functions below run compiled (numba present and NUMBA_DISABLE_JIT not set)
-COMPILED = bool(HAVE_NUMBA and not _numba.config.DISABLE_JIT)
+# the optional compiled kernel: numba's presence and JIT switch are the solver kernel's (one probe)
+from ..solver.kernel import COMPILED, HAVE_NUMBA, _njit  # noqa: F401  (re-exported: kn.HAVE_NUMBA, kn.COMPILED)
 #: where the compiled code of this module is cached ('' = not cached)
 CACHE_DIR = ""
 

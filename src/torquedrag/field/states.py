@@ -106,20 +106,16 @@ class RigSignals:
             if len(a) != n:
                 raise InputError("signals", name, len(a), f"expected {n} values (one per time)")
             object.__setattr__(self, name, a)
-        if self.velocity_source is not None:
-            ts, ds = (np.asarray(x, dtype=float) for x in self.velocity_source)
-            ok = np.isfinite(ts) & np.isfinite(ds)
-            ts, ds = ts[ok], ds[ok]
-            if len(ts) < 2 or not (np.diff(ts) > 0).all():
-                raise InputError("signals", "velocity_source", len(ts), "expected >= 2 strictly increasing times")
-            object.__setattr__(self, "velocity_source", (ts, ds))
-        if self.block_source is not None:
-            tb, pb = (np.asarray(x, dtype=float) for x in self.block_source)
-            ok = np.isfinite(tb) & np.isfinite(pb)
-            tb, pb = tb[ok], pb[ok]
-            if len(tb) < 2 or not (np.diff(tb) > 0).all():
-                raise InputError("signals", "block_source", len(tb), "expected >= 2 strictly increasing times")
-            object.__setattr__(self, "block_source", (tb, pb))
+        for name in ("velocity_source", "block_source"):   # (time_s, value) records: finite pairs, increasing
+            rec = getattr(self, name)
+            if rec is None:
+                continue
+            tr, vr = (np.asarray(x, dtype=float) for x in rec)
+            ok = np.isfinite(tr) & np.isfinite(vr)
+            tr, vr = tr[ok], vr[ok]
+            if len(tr) < 2 or not (np.diff(tr) > 0).all():
+                raise InputError("signals", name, len(tr), "expected >= 2 strictly increasing times")
+            object.__setattr__(self, name, (tr, vr))
 
     def __len__(self) -> int:
         return len(self.time_s)

@@ -4,12 +4,11 @@ from __future__ import annotations
 import math
 import traceback
 
-from dataclasses import asdict
-
 from pythonfmu import Boolean, DefaultExperiment, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Real
 from pythonfmu.enums import Fmi2Status
 
 from torquedrag.errors import InputError
+from torquedrag.fmi.model_state import ModelFmuState
 from torquedrag.rig import drawworks as dw
 
 #: read by build_fmu.py (ast, no import): options of FmuBuilder.build_FMU
@@ -53,8 +52,12 @@ _FLAGS = (
 )
 
 
-class Drawworks(Fmi2Slave):
+class Drawworks(ModelFmuState, Fmi2Slave):
     """Drawworks: block velocity command and hookload in, block motion, drive force and stall flag out."""
+
+    # the FMU state: the variables plus these dataclasses (torquedrag.fmi.model_state)
+    _state_type = dw.DrawworksState
+    _params_type = dw.DrawworksParams
 
     author = "torquedrag developers"
     description = ("Drawworks hoisting dynamics reflected to the hook: velocity controller with hookload "
@@ -146,19 +149,3 @@ class Drawworks(Fmi2Slave):
         self.motor_power = s.motor_power_W
         self.stalled = bool(s.stalled)
         self.brake_engaged = bool(s.brake_engaged)
-
-    # FMU state: the variables plus the model state (JSON-serialisable for fmi2SerializeFMUstate)
-    def _get_fmu_state(self):
-        state = super()._get_fmu_state()
-        state["_model_state"] = None if self._state is None else asdict(self._state)
-        state["_model_params"] = None if self._params is None else asdict(self._params)
-        state["_failure"] = self._failure
-        return state
-
-    def _set_fmu_state(self, state):
-        state = dict(state)
-        model_state, params = state.pop("_model_state", None), state.pop("_model_params", None)
-        self._failure = state.pop("_failure", None)
-        super()._set_fmu_state(state)
-        self._state = None if model_state is None else dw.DrawworksState(**model_state)
-        self._params = None if params is None else dw.DrawworksParams(**params)

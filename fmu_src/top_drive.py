@@ -4,12 +4,11 @@ from __future__ import annotations
 import math
 import traceback
 
-from dataclasses import asdict
-
 from pythonfmu import Boolean, DefaultExperiment, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Real
 from pythonfmu.enums import Fmi2Status
 
 from torquedrag.errors import InputError
+from torquedrag.fmi.model_state import ModelFmuState
 from torquedrag.rig import topdrive as td
 from torquedrag.units import RPM
 
@@ -40,8 +39,12 @@ _PARAMETERS = (
 )
 
 
-class TopDrive(Fmi2Slave):
+class TopDrive(ModelFmuState, Fmi2Slave):
     """Top drive: RPM command and string torque in, RPM, motor torque and stall flag out."""
+
+    # the FMU state: the variables plus these dataclasses (torquedrag.fmi.model_state)
+    _state_type = td.TopDriveState
+    _params_type = td.TopDriveParams
 
     author = "torquedrag developers"
     description = ("Top drive rotary dynamics reflected to the quill: PI speed controller with anti-windup, "
@@ -125,19 +128,3 @@ class TopDrive(Fmi2Slave):
         self.motor_torque = s.motor_torque_Nm
         self.motor_power = s.motor_power_W
         self.stalled = bool(s.stalled)
-
-    # FMU state: the variables plus the model state (JSON-serialisable for fmi2SerializeFMUstate)
-    def _get_fmu_state(self):
-        state = super()._get_fmu_state()
-        state["_model_state"] = None if self._state is None else asdict(self._state)
-        state["_model_params"] = None if self._params is None else asdict(self._params)
-        state["_failure"] = self._failure
-        return state
-
-    def _set_fmu_state(self, state):
-        state = dict(state)
-        model_state, params = state.pop("_model_state", None), state.pop("_model_params", None)
-        self._failure = state.pop("_failure", None)
-        super()._set_fmu_state(state)
-        self._state = None if model_state is None else td.TopDriveState(**model_state)
-        self._params = None if params is None else td.TopDriveParams(**params)

@@ -55,7 +55,7 @@ import math
 import os
 
 # the optional compiled kernel: numba's presence and JIT switch are the solver kernel's (one probe)
-from ..solver.kernel import COMPILED, HAVE_NUMBA, _njit  # noqa: F401  (re-exported: kn.HAVE_NUMBA, kn.COMPILED)
+from ..solver.kernel import COMPILED, HAVE_NUMBA, cached_njit  # noqa: F401  (re-exported: kn.HAVE_NUMBA, kn.COMPILED)
 #: where the compiled code of this module is cached ('' = not cached)
 CACHE_DIR = ""
 
@@ -88,21 +88,12 @@ if COMPILED:
 
 
 def _jit(f):
-    """numba.njit(f) with the content-keyed disk cache (f itself without numba)."""
+    """numba.njit(f) with the content-keyed disk cache (f itself without numba; compiled once per process,
+    silently, when no cache folder is writable)."""
     global CACHE_DIR
-    if not HAVE_NUMBA:
-        return f
-    disp = _njit(error_model="numpy", nogil=True)(f)
-    if not COMPILED:
-        return disp
-    try:
-        if _CACHE_CLASS is not None:
-            disp._cache = _CACHE_CLASS(disp.py_func)
-        else:  # pragma: no cover
-            disp.enable_caching()
-        CACHE_DIR = disp._cache._cache_path
-    except Exception:  # pragma: no cover - no writable cache folder: compiled once per process
-        CACHE_DIR = ""
+    disp, folder = cached_njit(f, _CACHE_CLASS)
+    if COMPILED:
+        CACHE_DIR = folder
     return disp
 
 

@@ -118,33 +118,47 @@ if COMPILED:
 _CACHE_WARNED = []
 
 
-def _jit(f):
-    """numba.njit(f) with the on-disk cache above (f itself without numba).
+def cached_njit(f, cache_class, on_no_cache=None):
+    """numba.njit(f) with the on-disk cache of ``cache_class`` (numba's own when None); returns
+    (dispatcher, cache folder).  Without numba: (f, ''); with the JIT disabled: (dispatcher, '').
 
-    When no cache folder is writable numba's ``cache=True`` raises at import; here the
-    kernel is then compiled in memory, once per process (with one RuntimeWarning).
+    When no cache folder is writable numba's ``cache=True`` raises at import; here the kernel is then
+    compiled in memory, once per process, and ``on_no_cache(error)`` is called (the folder is '').
     """
-    global CACHE_DIR
     if not HAVE_NUMBA:
-        return f
+        return f, ""
     disp = _njit(error_model="numpy", nogil=True)(f)
     if not COMPILED:
-        return disp
+        return disp, ""
     try:
-        if _CACHE_CLASS is not None:
-            disp._cache = _CACHE_CLASS(disp.py_func)
+        if cache_class is not None:
+            disp._cache = cache_class(disp.py_func)
         else:  # pragma: no cover
             disp.enable_caching()
-        CACHE_DIR = disp._cache._cache_path
+        return disp, disp._cache._cache_path
     except Exception as e:  # RuntimeError: no cache locator (no writable folder)
-        if not _CACHE_WARNED:
-            import warnings
+        if on_no_cache is not None:
+            on_no_cache(e)
+        return disp, ""
 
-            _CACHE_WARNED.append(True)
-            warnings.warn(f"torquedrag: numba cannot cache the solver kernel ({e}); it is compiled in every "
-                          "process (a few seconds). Set TORQUEDRAG_NUMBA_CACHE_DIR to a writable folder.",
-                          RuntimeWarning, stacklevel=2)
-        CACHE_DIR = ""
+
+def _warn_no_cache(e) -> None:
+    if not _CACHE_WARNED:
+        import warnings
+
+        _CACHE_WARNED.append(True)
+        warnings.warn(f"torquedrag: numba cannot cache the solver kernel ({e}); it is compiled in every "
+                      "process (a few seconds). Set TORQUEDRAG_NUMBA_CACHE_DIR to a writable folder.",
+                      RuntimeWarning, stacklevel=4)
+
+
+def _jit(f):
+    """numba.njit(f) with the on-disk cache above (f itself without numba); one RuntimeWarning when no
+    cache folder is writable (the kernel is then compiled in every process)."""
+    global CACHE_DIR
+    disp, folder = cached_njit(f, _CACHE_CLASS, _warn_no_cache)
+    if COMPILED:
+        CACHE_DIR = folder
     return disp
 
 

@@ -193,6 +193,16 @@ def _kernel_args(prep, motion, model, L, full, wob=0.0):
             -wob, 0.0, np.empty((kn.C_ROWS, n)), np.empty(n), np.empty(n), np.empty(n))
 
 
+def _equal_to_rounding(a, b):
+    """Equal to 1e-12 relative, or to 1e-12 of each row's largest magnitude: the compiled march fuses
+    multiply-adds (one rounding instead of two), and where the contact force is near zero its square
+    root amplifies the rounding of |B|^2, a sum of terms of the size of the largest forces squared."""
+    for x, y in zip(np.atleast_2d(a), np.atleast_2d(b)):
+        fin = np.isfinite(y)
+        scale = float(np.abs(y[fin]).max()) if fin.any() else 0.0
+        np.testing.assert_allclose(x, y, rtol=1e-12, atol=max(1e-12 * scale, 1e-300))
+
+
 @pytest.mark.skipif(not kn.COMPILED, reason="numba absent: the kernels already run as Python everywhere")
 @pytest.mark.parametrize("model", MODELS)
 def test_python_bodies_of_the_kernels_equal_the_compiled_ones(case2, model):
@@ -207,7 +217,7 @@ def test_python_bodies_of_the_kernels_equal_the_compiled_ones(case2, model):
         assert out_fast[:2] == out_slow[:2]
         assert out_fast[2] == pytest.approx(out_slow[2], rel=1e-12)
         for a, b in zip(fast[-4:], slow[-4:]):
-            np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-300)
+            _equal_to_rounding(a, b)
         e1, e2 = np.empty((2, kn.E_COLS)), np.empty((2, kn.E_COLS))
         m = kn.bit_cell(L, prep.grid.h_m)
         kn.bit_end(prep.grid.half, prep.grid.h_m, L, prep.grid.total_md_m, m, e1)
@@ -219,7 +229,8 @@ def test_python_bodies_of_the_kernels_equal_the_compiled_ones(case2, model):
                 0.0, 0.0]
         T2, Q2, X2 = np.empty_like(T), np.empty_like(T), np.empty_like(T)
         assert kn.march.py_func(*args, T2, Q2, X2) == -1
-        np.testing.assert_allclose(np.c_[T2, Q2, X2], np.c_[T, Q, X], rtol=1e-12)
+        for a, b in ((T2, T), (Q2, Q), (X2, X)):
+            _equal_to_rounding(a, b)
 
 
 @pytest.mark.skipif(not kn.COMPILED, reason="numba absent")

@@ -325,13 +325,13 @@ def solve_on_grid(grid: AxisGrid, string: DrillString, hole: Hole, fluid: Fluid,
                                   surface_torque_Nm=Q0, diverged_md_m=diverged, rig_limits=limits,
                                   weight_on_bit_N=weight_on_bit_N)
     if beam is None:
-        return TDResult._trusted(lock_up=lock, lock_up_reason=why, checks=checks,
-            model=model, operation=motion.operation, motion=motion, bit_depth_m=L,
-            friction_factor=_single_mu(hole.friction), surface_axial_force_N=T0, hookload_N=hook,
-            block_weight_N=float(block_weight_N), surface_torque_Nm=Q0,
-            weight_on_bit_N=float(weight_on_bit_N), torque_on_bit_Nm=float(torque_on_bit_Nm),
-            max_contact_force_N_per_m=xmax, profiles=prof, notes=tuple(notes),
-            max_joint_side_force_N=jmax, max_point_load_N=pmax)
+        return TDResult._from_dict({"lock_up": lock, "lock_up_reason": why, "checks": checks,
+            "model": model, "operation": motion.operation, "motion": motion, "bit_depth_m": L,
+            "friction_factor": _single_mu(hole.friction), "surface_axial_force_N": T0, "hookload_N": hook,
+            "block_weight_N": float(block_weight_N), "surface_torque_Nm": Q0,
+            "weight_on_bit_N": float(weight_on_bit_N), "torque_on_bit_Nm": float(torque_on_bit_Nm),
+            "max_contact_force_N_per_m": xmax, "profiles": prof, "notes": tuple(notes),
+            "max_joint_side_force_N": jmax, "max_point_load_N": pmax})
     return TDResult(lock_up=lock, lock_up_reason=why, checks=checks,
         model=model, operation=motion.operation, motion=motion, bit_depth_m=L,
         friction_factor=_single_mu(hole.friction), surface_axial_force_N=T0, hookload_N=hook,
@@ -347,6 +347,8 @@ def _single_mu(friction):
     """The friction factor when it is the same in every interval, else None."""
     mus = friction.mu
     m0 = mus[0]
+    if len(mus) == 1:
+        return m0
     return m0 if all(m == m0 for m in mus) else None
 
 

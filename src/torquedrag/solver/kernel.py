@@ -29,11 +29,16 @@ Two ways to run it:
   + EI G expand into gamma^2 e.e - 2 gamma EI e.G + EI^2 G.G etc.), the section and friction
   cell averages and the two cells the bit cuts (:func:`bit_end`).  It gives the numbers of
   ``truncate`` + ``coefficients`` + :func:`march` to rounding (tests/test_bench_equivalence.py).
-  Why it is fast (docs/performance.md): the march is a chain of dependent square roots, and
-  the assembly of the next node, independent of it, runs in the chain's shadow; no numpy
-  temporaries; values that change only from section to section (slip shares, clearance,
-  cbrt of the buckling load) are kept from node to node; 1/den is precomputed.  Calls that
-  pass arrays cost ~70 ns each in compiled code, so the hot loop makes none.
+  Why it is fast (docs/performance.md): the march is a chain of dependent square roots; each
+  Heun stage's state is linear in the contact force before it, so the stage's |B|^2 is a
+  quadratic in that one number whose coefficients are formed off the chain (:func:`_xpoly`),
+  leaving two multiply-adds, the square root and two operations per stage on it (fused
+  multiply-adds, :func:`_jit_fused`); the assembly of the next node, independent of it, runs
+  in the chain's shadow; no numpy temporaries; a node whose cell lies in the previous node's
+  section and friction interval reuses its values; values that change only from section to
+  section (slip shares, clearance, cbrt of the buckling load) are kept from node to node;
+  1/den is precomputed.  Calls that pass arrays cost ~70 ns each in compiled code, so the hot
+  loop makes none.
 
 Written as plain loops over floats so that numba (optional, extra 'fast') can compile it;
 without numba it runs as Python.  Compiled code is cached on disk, shared by every copy of
@@ -118,16 +123,17 @@ if COMPILED:
 _CACHE_WARNED = []
 
 
-def cached_njit(f, cache_class, on_no_cache=None):
+def cached_njit(f, cache_class, on_no_cache=None, fastmath=False):
     """numba.njit(f) with the on-disk cache of ``cache_class`` (numba's own when None); returns
     (dispatcher, cache folder).  Without numba: (f, ''); with the JIT disabled: (dispatcher, '').
+    ``fastmath``: numba's flags (e.g. {"contract"}: a * b + c as one fused multiply-add, one rounding).
 
     When no cache folder is writable numba's ``cache=True`` raises at import; here the kernel is then
     compiled in memory, once per process, and ``on_no_cache(error)`` is called (the folder is '').
     """
     if not HAVE_NUMBA:
         return f, ""
-    disp = _njit(error_model="numpy", nogil=True)(f)
+    disp = _njit(error_model="numpy", nogil=True, fastmath=fastmath)(f)
     if not COMPILED:
         return disp, ""
     try:
@@ -152,17 +158,24 @@ def _warn_no_cache(e) -> None:
                       RuntimeWarning, stacklevel=4)
 
 
-def _jit(f):
+def _jit(f, fastmath=False):
     """numba.njit(f) with the on-disk cache above (f itself without numba); one RuntimeWarning when no
     cache folder is writable (the kernel is then compiled in every process)."""
     global CACHE_DIR
-    disp, folder = cached_njit(f, _CACHE_CLASS, _warn_no_cache)
+    disp, folder = cached_njit(f, _CACHE_CLASS, _warn_no_cache, fastmath=fastmath)
     if COMPILED:
         CACHE_DIR = folder
     return disp
 
 
-@_jit
+def _jit_fused(f):
+    """:func:`_jit` with multiply-adds fused (one rounding instead of two), for the march's chain of
+    dependent operations, which it shortens; the Python bodies agree to rounding
+    (tests/test_bench_equivalence.py)."""
+    return _jit(f, fastmath={"contract"})
+
+
+@_jit_fused
 def _contact(T, Q, aa, ak, aW, kk, WW, kW, aw, Ww, crot):
     """|f_cont| [N/m] at one node for state (T, Q)."""
     den = 1.0 - crot * crot * kk
@@ -172,7 +185,7 @@ def _contact(T, Q, aa, ak, aW, kk, WW, kW, aw, Ww, crot):
 COMPRESSION_CAP_N = 1.0e9
 
 
-@_jit
+@_jit_fused
 def _buckled(T, qa, qb, kk, qf, hc):
     """Extra contact of buckled pipe [N/m]: max(0, hc T^2 - max(q, qf)) for T < 0, q^2 = qa + qb T + kk T^2."""
     if T >= 0.0:
@@ -187,13 +200,41 @@ def _buckled(T, qa, qb, kk, qf, hc):
     return m - q if m > q else 0.0
 
 
-@_jit
+@_jit_fused
 def _total(T, Q, i, aa, ak, aW, kk, WW, kW, aw, Ww, crot, qa, qb, qf, hc):
     X = _contact(T, Q, aa[i], ak[i], aW[i], kk[i], WW[i], kW[i], aw[i], Ww[i], crot[i])
     return X + _buckled(T, qa[i], qb[i], kk[i], qf[i], hc[i])
 
 
-@_jit
+@_jit_fused
+def _xpoly(t0, t1, q0, q1, aa, ak, aW, kk, WW, kW, aw, Ww, crot):
+    """The contact of :func:`_contact_inv` at T = t0 + t1 X, Q = q0 + q1 X as a function of one unknown X:
+    (c0, c1, c2, w0, w1) with BB = c0 + c1 X + c2 X^2 and crot Bw = w0 + w1 X (see :func:`_xeval`).
+
+    The Heun step's predictor and corrector states are linear in the contact force that precedes them,
+    so these coefficients are known before that force is: the march's chain of dependent operations
+    is then two multiply-adds, the square root and two more per stage (docs/performance.md).
+    """
+    c0 = aa - 2.0 * t0 * ak + t0 * t0 * kk + 2.0 * q0 * aW - 2.0 * t0 * q0 * kW + q0 * q0 * WW
+    c1 = 2.0 * (t1 * (t0 * kk - ak - q0 * kW) + q1 * (aW - t0 * kW + q0 * WW))
+    c2 = t1 * t1 * kk - 2.0 * t1 * q1 * kW + q1 * q1 * WW
+    return c0, c1, c2, crot * (aw + q0 * Ww), crot * q1 * Ww
+
+
+@_jit_fused
+def _xeval(X, c0, c1, c2, w0, w1, den, iden):
+    """|f_cont| [N/m] of :func:`_contact_inv` from the coefficients of :func:`_xpoly` at X."""
+    BB = c0 + X * (c1 + X * c2)
+    if BB < 0.0:
+        BB = 0.0
+    cb = w0 + w1 * X
+    disc = cb * cb + den * BB
+    if disc < 0.0:
+        disc = 0.0
+    return (math.sqrt(disc) - cb) * iden
+
+
+@_jit_fused
 def march(md, g, b, cax, crot, aa, ak, aW, kk, WW, kW, aw, Ww, qa, qb, qf, hc, pc, T_bit, Q_bit, T_out, Q_out, X_out):
     """Integrate from the bit (last node) to the surface (node 0); fills T_out, Q_out, X_out.
 
@@ -202,6 +243,10 @@ def march(md, g, b, cax, crot, aa, ak, aW, kk, WW, kW, aw, Ww, qa, qb, qf, hc, p
     cax * pc and crot * pc (T_out, Q_out hold the values above the node's load).
     Returns -1, or the node index where the compression exceeded COMPRESSION_CAP_N (the
     nodes above it then hold the values reached there).
+
+    One Heun step per cell from node i to j = i - 1 (h = MD_i - MD_j):
+    predictor (T, Q) + h (dT, dQ)(X_i), corrector with the mean of the slopes at X_i and X_p;
+    both stages are written as linear in the contact force before them (:func:`_xpoly`).
     """
     n = md.shape[0]
     T = T_bit
@@ -214,26 +259,37 @@ def march(md, g, b, cax, crot, aa, ak, aW, kk, WW, kW, aw, Ww, qa, qb, qf, hc, p
     Q_out[i] = Q
     X_out[i] = X
     for i in range(n - 1, 0, -1):
-        h = md[i] - md[i - 1]
-        dT1 = -g[i] + b[i] - cax[i] * X
-        dQ1 = -crot[i] * X
-        Tp = T - h * dT1
-        Qp = Q - h * dQ1
         j = i - 1
-        Xp = _total(Tp, Qp, j, aa, ak, aW, kk, WW, kW, aw, Ww, crot, qa, qb, qf, hc)
-        dT2 = -g[j] + b[j] - cax[j] * Xp
-        dQ2 = -crot[j] * Xp
-        T = T - 0.5 * h * (dT1 + dT2)
-        Q = Q - 0.5 * h * (dQ1 + dQ2)
-        T += cax[j] * pc[j]
-        Q += crot[j] * pc[j]
+        h = md[i] - md[j]
+        s_i = -g[i] + b[i]
+        den = 1.0 - crot[j] * crot[j] * kk[j]
+        iden = 1.0 / den
+        # predictor: Tp = T - h (s_i - cax_i X), Qp = Q + h crot_i X
+        t0 = T - h * s_i
+        t1 = h * cax[i]
+        c0, c1, c2, w0, w1 = _xpoly(t0, t1, Q, h * crot[i], aa[j], ak[j], aW[j], kk[j], WW[j], kW[j], aw[j], Ww[j],
+                                    crot[j])
+        Xp = _xeval(X, c0, c1, c2, w0, w1, den, iden)
+        Tp = t0 + t1 * X
+        if Tp < 0.0:  # (the buckled pipe's extra contact is zero in tension: off the chain there)
+            Xp += _buckled(Tp, qa[j], qb[j], kk[j], qf[j], hc[j])
+        # corrector: T = u0 + u1 Xp, Q = v0 + v1 Xp (slopes averaged, then the node's concentrated load)
+        u0 = T - 0.5 * h * (s_i - cax[i] * X + (-g[j] + b[j])) + cax[j] * pc[j]
+        u1 = 0.5 * h * cax[j]
+        v0 = Q + 0.5 * h * crot[i] * X + crot[j] * pc[j]
+        v1 = 0.5 * h * crot[j]
+        c0, c1, c2, w0, w1 = _xpoly(u0, u1, v0, v1, aa[j], ak[j], aW[j], kk[j], WW[j], kW[j], aw[j], Ww[j], crot[j])
+        T = u0 + u1 * Xp
+        Q = v0 + v1 * Xp
         if not (-T < COMPRESSION_CAP_N) or not (Q == Q):
             for k in range(j, -1, -1):
                 T_out[k] = T_out[j + 1]
                 Q_out[k] = Q_out[j + 1]
                 X_out[k] = X_out[j + 1]
             return j
-        X = _total(T, Q, j, aa, ak, aW, kk, WW, kW, aw, Ww, crot, qa, qb, qf, hc)
+        X = _xeval(Xp, c0, c1, c2, w0, w1, den, iden)
+        if T < 0.0:
+            X += _buckled(T, qa[j], qb[j], kk[j], qf[j], hc[j])
         T_out[j] = T
         Q_out[j] = Q
         X_out[j] = X
@@ -480,7 +536,7 @@ def _end_dots(e, ed):
         ed[r, N_PC] = e[r, E_PC]
 
 
-@_jit
+@_jit_fused
 def _contact_inv(T, Q, aa, ak, aW, kk, WW, kW, aw, Ww, crot, den, iden):
     """:func:`_contact` with den = 1 - crot^2 kk and iden = 1/den precomputed (no division)."""
     BB = aa - 2.0 * T * ak + T * T * kk + 2.0 * Q * aW - 2.0 * T * Q * kW + Q * Q * WW
@@ -493,7 +549,7 @@ def _contact_inv(T, Q, aa, ak, aW, kk, WW, kW, aw, Ww, crot, den, iden):
     return (math.sqrt(disc) - crot * Bw) * iden
 
 
-@_jit
+@_jit_fused
 def solve_string(half, nodes, h, L, total, m, strg, fric, hole_d, a, omega, vreg2, stiff, buckling, full, table,
                  T_bit, Q_bit, coef, T_out, Q_out, X_out):
     """One solve with the bit at MD ``L`` [m]: per-node coefficients into ``coef`` and the march.
@@ -559,10 +615,11 @@ def solve_string(half, nodes, h, L, total, m, strg, fric, hole_d, a, omega, vreg
     fslope = np.empty((1, nf + 1))
     _cumulative(fe, fv, fcum, fslope, 0)
 
-    g = np.empty(N_ROWS)
     pv = np.empty(nprops)  # this node's section values (C_GAM ..)
     md_prev = 0.0
     jl = jh = ne - 1
+    j_same = f_same = -1
+    mu = gam = rad = ei_pipe = od = 0.0
     fl = fh = nf
     # values that change only with the section / friction interval, kept from node to node
     p_gam = p_r = p_ei = p_mu = p_od = np.nan
@@ -593,41 +650,46 @@ def solve_string(half, nodes, h, L, total, m, strg, fric, hole_d, a, omega, vreg
             width = 1e-300
         jl = _seek_down(lo, edges, jl)
         jh = _seek_down(hi, edges, jh)
-        for p in range(nprops):
-            # (the test here, not only in _cell_avg: a call passing arrays costs ~70 ns)
-            pv[p] = vals[p, jl] if jl == jh else _cell_avg(lo, hi, jl, jh, edges, vals, cums, slopes, p, width)
-            if table >= 1:
-                coef[C_GAM + p, j] = pv[p]
         fl = _seek_down(lo, fe, fl)
         fh = _seek_down(hi, fe, fh)
-        mu = fv[0, fl] if fl == fh else _cell_avg(lo, hi, fl, fh, fe, fv, fcum, fslope, 0, width)
-        gam = pv[0]
-        rad = pv[1]
-        ei_pipe = pv[2]
-        od = pv[3]
-        if gam != p_gam or rad != p_r or ei_pipe != p_ei or mu != p_mu or od != p_od:
-            p_gam, p_r, p_ei, p_mu, p_od = gam, rad, ei_pipe, mu, od
-            ei = ei_pipe if stiff else 0.0
-            wr = omega * rad  # friction shares of the slip velocity (Motion.shares)
-            vv = math.sqrt(a * a + wr * wr + vreg2)
-            if not vv > 0.0:
-                vv = 1.0
-            sa = a / vv
-            cax = mu * sa
-            crot = mu * rad * (wr / vv)
-            clear = 0.5 * (hole_d - od)  # buckling (checks.buckling): pipe-body clearance
-            if clear < 1e-6:
-                clear = 1e-6
-            hc = clear / (4.0 * ei_pipe)
-            wpos = gam if gam > 0.0 else 0.0
-            vert_sin = LUBINSKI_VERTICAL_SINUSOIDAL * np.cbrt(ei_pipe * wpos ** 2)
-            qf = hc * vert_sin * vert_sin
+        if not (jl == jh and fl == fh and jl == j_same and fl == f_same):
+            # (the test here, not only in _cell_avg: a call passing arrays costs ~70 ns)
+            for p in range(nprops):
+                pv[p] = vals[p, jl] if jl == jh else _cell_avg(lo, hi, jl, jh, edges, vals, cums, slopes, p, width)
+            mu = fv[0, fl] if fl == fh else _cell_avg(lo, hi, fl, fh, fe, fv, fcum, fslope, 0, width)
+            if jl == jh and fl == fh:
+                j_same = jl
+                f_same = fl
+            else:
+                j_same = f_same = -1
+            gam = pv[0]
+            rad = pv[1]
+            ei_pipe = pv[2]
+            od = pv[3]
+            if gam != p_gam or rad != p_r or ei_pipe != p_ei or mu != p_mu or od != p_od:
+                p_gam, p_r, p_ei, p_mu, p_od = gam, rad, ei_pipe, mu, od
+                ei = ei_pipe if stiff else 0.0
+                wr = omega * rad  # friction shares of the slip velocity (Motion.shares)
+                vv = math.sqrt(a * a + wr * wr + vreg2)
+                if not vv > 0.0:
+                    vv = 1.0
+                sa = a / vv
+                cax = mu * sa
+                crot = mu * rad * (wr / vv)
+                clear = 0.5 * (hole_d - od)  # buckling (checks.buckling): pipe-body clearance
+                if clear < 1e-6:
+                    clear = 1e-6
+                hc = clear / (4.0 * ei_pipe)
+                wpos = gam if gam > 0.0 else 0.0
+                vert_sin = LUBINSKI_VERTICAL_SINUSOIDAL * np.cbrt(ei_pipe * wpos ** 2)
+                qf = hc * vert_sin * vert_sin
+        if table >= 1:
+            for p in range(nprops):
+                coef[C_GAM + p, j] = pv[p]
         if j < m:
-            for k in range(N_ROWS):
-                g[k] = nodes[j, k]
+            g = nodes[j]
         else:
-            for k in range(N_ROWS):
-                g[k] = ed[j - m, k]
+            g = ed[j - m]
         # A0 = -gam e_perp + ei G: its products with itself, kappa, Wp and w
         g_j = gam * g[N_TZ]
         b_j = ei * g[N_KF]
@@ -683,14 +745,22 @@ def solve_string(half, nodes, h, L, total, m, strg, fric, hole_d, a, omega, vreg
             Q += crot_j * pc_j
             X = _contact_inv(T, Q, aa, ak, aW, kk, WW, kW, aw, Ww, crot, den, iden) \
                 + _buckled(T, qa, qb, kk, qf, hc_k)
-        else:
-            dT1 = -g_i + b_i - cax_i * X
-            dQ1 = -crot_i * X
-            Tp = T + dh * dT1
-            Xp = _contact_inv(Tp, Q + dh * dQ1, aa, ak, aW, kk, WW, kW, aw, Ww, crot, den, iden) \
-                + _buckled(Tp, qa, qb, kk, qf, hc_k)
-            T = T + 0.5 * dh * (dT1 + (-g_j + b_j - cax_j * Xp)) + cax_j * pc_j
-            Q = Q + 0.5 * dh * (dQ1 - crot_j * Xp) + crot_j * pc_j
+        else:  # march()'s Heun step, its stages linear in the contact force before them (_xpoly)
+            s_i = -g_i + b_i
+            t0 = T + dh * s_i
+            t1 = -dh * cax_i
+            c0, c1, c2, w0, w1 = _xpoly(t0, t1, Q, -dh * crot_i, aa, ak, aW, kk, WW, kW, aw, Ww, crot)
+            Xp = _xeval(X, c0, c1, c2, w0, w1, den, iden)
+            Tp = t0 + t1 * X
+            if Tp < 0.0:  # (zero in tension: off the chain there)
+                Xp += _buckled(Tp, qa, qb, kk, qf, hc_k)
+            u0 = T + 0.5 * dh * (s_i - cax_i * X + (-g_j + b_j)) + cax_j * pc_j
+            u1 = -0.5 * dh * cax_j
+            v0 = Q - 0.5 * dh * crot_i * X + crot_j * pc_j
+            v1 = -0.5 * dh * crot_j
+            c0, c1, c2, w0, w1 = _xpoly(u0, u1, v0, v1, aa, ak, aW, kk, WW, kW, aw, Ww, crot)
+            T = u0 + u1 * Xp
+            Q = v0 + v1 * Xp
             if not (-T < COMPRESSION_CAP_N) or not (Q == Q):
                 for k in range(j, -1, -1):
                     T_out[k] = T_out[j + 1]
@@ -698,8 +768,9 @@ def solve_string(half, nodes, h, L, total, m, strg, fric, hole_d, a, omega, vreg
                     X_out[k] = X_out[j + 1]
                 status = j
                 continue
-            X = _contact_inv(T, Q, aa, ak, aW, kk, WW, kW, aw, Ww, crot, den, iden) \
-                + _buckled(T, qa, qb, kk, qf, hc_k)
+            X = _xeval(Xp, c0, c1, c2, w0, w1, den, iden)
+            if T < 0.0:
+                X += _buckled(T, qa, qb, kk, qf, hc_k)
         T_out[j] = T
         Q_out[j] = Q
         X_out[j] = X

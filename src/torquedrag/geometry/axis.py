@@ -29,9 +29,9 @@ from dataclasses import dataclass, field
 import math
 
 import numpy as np
-from scipy.interpolate import CubicSpline, PPoly
 
 from ..errors import InputError
+from .spline import PiecewisePolynomial, cubic_spline
 from .survey import DistortionTable, Survey, XYZTable, direction, minimum_curvature
 
 # 8-point Gauss-Legendre on [0, 1]
@@ -69,13 +69,13 @@ def _tkphi(a, b, c):
 class WellAxis:
     """A smooth (C2) well axis; evaluate it at MD ``md_m`` [m].
 
-    ``spline`` is a piecewise polynomial (scipy PPoly) in the parameter ``u`` with breakpoints
+    ``spline`` is a piecewise polynomial (:class:`~torquedrag.geometry.spline.PiecewisePolynomial`) in the parameter ``u`` with breakpoints
     ``knots_u``; ``knots_arc_m`` is its arc length at the knots and ``knots_md_m`` the MD
     there (the survey's MD; for an XYZ table the arc length itself).  Build with
     :func:`axis_from_survey`, :func:`axis_from_xyz` or :func:`axis_from_points`.
     """
 
-    spline: PPoly
+    spline: PiecewisePolynomial
     knots_u: np.ndarray
     knots_md_m: np.ndarray  # MD at the knots (survey MD, or the arc length)
     tie_on: TieOn = field(default_factory=lambda: TieOn(False))
@@ -202,7 +202,7 @@ def axis_from_points(points_m, u=None, *, source: str = "points", tie_on: TieOn 
         i = int(np.argmax(np.diff(u) <= 0)) + 1
         raise InputError(source, f"point[{i}]", tuple(pts[i]), "repeats the previous point or MD does not increase")
     bc = "not-a-knot" if len(pts) >= 4 else "natural"
-    sp = CubicSpline(u, pts, axis=0, bc_type=bc)
+    sp = cubic_spline(u, pts, bc)
     return _with_arc_length(WellAxis(sp, u, np.zeros_like(u), tie_on or TieOn(False), source), md_m=None)
 
 
@@ -413,8 +413,8 @@ def station_curvature(md_m, t) -> np.ndarray:
 _QH_INV = np.linalg.inv(np.array([[1.0, 1.0, 1.0], [3.0, 4.0, 5.0], [6.0, 12.0, 20.0]]))
 
 
-def quintic_hermite(u, p, d1, d2) -> PPoly:
-    """Piecewise quintic (PPoly, (n-1) pieces, values (3,)) with the given values ``p``, first
+def quintic_hermite(u, p, d1, d2) -> PiecewisePolynomial:
+    """Piecewise quintic ((n-1) pieces, values (3,)) with the given values ``p``, first
     ``d1`` and second ``d2`` derivatives at the breakpoints ``u`` (each (n, 3)): C2."""
     u = np.asarray(u, dtype=float)
     h = np.diff(u)[:, None]
@@ -429,7 +429,7 @@ def quintic_hermite(u, p, d1, d2) -> PPoly:
     Y = _QH_INV[1, 0] * r + _QH_INV[1, 1] * s + _QH_INV[1, 2] * q
     Z = _QH_INV[2, 0] * r + _QH_INV[2, 1] * s + _QH_INV[2, 2] * q
     c = np.stack([Z / h ** 5, Y / h ** 4, X / h ** 3, 0.5 * a0, v0, p0])
-    return PPoly(c, u, extrapolate=True)
+    return PiecewisePolynomial(c, u)
 
 
 #: survey station spacing of :func:`densify_survey` [m] (a helper for tests and plans; the axis
@@ -507,7 +507,7 @@ def distortion_at(distortion: DistortionTable, md_m) -> np.ndarray:
     """Offsets (n, 3) [m] of a distortion table at MD [m]: natural cubic spline, zero outside."""
     md = np.asarray(md_m, dtype=float)
     tab = np.c_[distortion.dnorth_m, distortion.deast_m, distortion.dtvd_m] * distortion.scale
-    sp = CubicSpline(distortion.md_m, tab, axis=0, bc_type="natural")
+    sp = cubic_spline(distortion.md_m, tab, "natural")
     out = sp(md)
     outside = (md < distortion.md_m[0]) | (md > distortion.md_m[-1])
     out[outside] = 0.0

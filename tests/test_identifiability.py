@@ -219,3 +219,23 @@ def test_hoist_speed_prior_on_the_command_line(j_well, tmp_path, capsys):
         main(["replay", str(j_well), "--log", str(logs), "--fit-hoist-speed", "--hoist-speed-prior", "string"])
     assert ex.value.code == 2
     assert "--hoist-speed-prior: invalid choice: 'string'" in capsys.readouterr().err.strip().splitlines()[-1]
+
+
+def test_pick_ups_without_a_hookload_reading_do_not_count_for_the_speed_spread(j_well):
+    """The spread rule counts only pick-ups with a reading: two pick-ups at 0.5 m/s and a fast one (0.9 m/s) whose
+    hookload is missing (a logging gap: NaN) leave bunched speeds, so no slope is fitted (the state tracker
+    drops samples without a hookload before the rule sees them); with the fast pick-up's readings present the
+    spread is there and b_up is fitted."""
+    import dataclasses
+    seq = (SLIPS, ("trip_out", 90, 0.5, 0.0, 0.0, 0.0, True), SLIPS, ("trip_out", 90, 0.5, 0.0, 0.0, 0.0, True), SLIPS,
+           ("trip_out", 90, 0.9, 0.0, 0.0, 0.0, True), SLIPS, ("trip_in", 90, -0.5, 0.0, 0.0, 0.0, True), SLIPS)
+    sig, _, bounds = synthetic_run(j_well, seq=seq, mu=0.25, noise_N=2e3, seed=12)
+    opts = ReplayOptions(tare_from_slips=True, fit_hoist_speed=True)
+    sc = td.load_scenario(j_well)
+    assert "b_up_s_per_m" in replay(sig, ScenarioSpan(sc), opts).fit.names
+    fast = (sig.time_s >= bounds[5]) & (sig.time_s < bounds[6])
+    assert fast.sum() >= 5
+    gap = dataclasses.replace(sig, hookload_N=np.where(fast, np.nan, sig.hookload_N))
+    res = replay(gap, ScenarioSpan(sc), opts)
+    assert "b_up_s_per_m" not in res.fit.names
+    assert any(n.startswith("hoisting speed slope not fitted on the string") for n in res.notes)

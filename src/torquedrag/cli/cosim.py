@@ -53,16 +53,19 @@ def _import_master():
 
 
 def _recorder(args):
+    """The recording observer, started first: its process imports rerun on the other core while this one
+    loads the scenario, the solver and the FMUs (torquedrag.viz.recorder_process)."""
     if not (args.rrd or args.spawn):
         return None
-    try:
-        from ..viz.rerun_log import CosimRecorder
-    except ModuleNotFoundError as e:
-        if e.name and e.name.split(".")[0] == "rerun":
-            raise InputError("torquedrag cosim", "rerun", None,
-                             "rerun-sdk is not installed: pip install 'torquedrag[cosim]'") from None
-        raise
-    return CosimRecorder(rrd_path=args.rrd, spawn=args.spawn, viewer_port=args.viewer_port)
+    import importlib.util
+
+    if importlib.util.find_spec("rerun") is None:
+        raise InputError("torquedrag cosim", "rerun", None,
+                         "rerun-sdk is not installed: pip install 'torquedrag[cosim]'")
+    from ..viz.recorder_process import RecorderProcess
+
+    return RecorderProcess(rrd_path=args.rrd, spawn=args.spawn, viewer_port=args.viewer_port,
+                           one_line_warnings=not getattr(args, "debug", False))
 
 
 def summary_text(s, rrd=None) -> str:
@@ -83,26 +86,28 @@ def summary_text(s, rrd=None) -> str:
 
 
 def run(args) -> int:
-    from .. import load_scenario
-    from ..cosim.schedule import load_cosim
     from ..fileio import check_writable
 
     if args.rrd:
         if not str(args.rrd).lower().endswith(".rrd"):
             raise InputError("--rrd", "file", args.rrd, "expected a file name ending in .rrd")
         check_writable(args.rrd, "--rrd")   # before the FMUs load: a read-only folder fails now
-    sc = load_scenario(args.scenario)
-    spec = load_cosim(sc)
-    master = _import_master()
-    master.find_fmus(args.fmu_dir)           # missing FMUs: one line before anything is written
-    args.hosted_fmus = True                  # cli.main then exits without finalisation (PythonFMU#228)
     rec = _recorder(args)
-    progress = not args.no_progress and sys.stderr.isatty()
-    failure = None
+    failure = res = None
     try:
-        res = master.run_cosim(sc, spec, fmu_dir=args.fmu_dir, observer=rec, progress=progress)
-    except master.CosimFailure as e:
-        failure, res = e, e.result
+        from .. import load_scenario   # the scenario, the solver, numpy/scipy/numba: after the recorder started
+        from ..cosim.schedule import load_cosim
+
+        sc = load_scenario(args.scenario)
+        spec = load_cosim(sc)
+        master = _import_master()
+        master.find_fmus(args.fmu_dir)           # missing FMUs: one line before anything is written
+        args.hosted_fmus = True                  # cli.main then exits without finalisation (PythonFMU#228)
+        progress = not args.no_progress and sys.stderr.isatty()
+        try:
+            res = master.run_cosim(sc, spec, fmu_dir=args.fmu_dir, observer=rec, progress=progress)
+        except master.CosimFailure as e:
+            failure, res = e, e.result
     finally:
         if rec is not None:
             rec.close()

@@ -23,6 +23,7 @@ import rerun.blueprint as rrb
 
 from ..errors import InputError, OutputError
 from ..fileio import _reason, commit, incomplete_path, make_folder
+from .recording_data import nice_ceil, well_geometry
 from .rrd_file import FLUSH_TIMEOUT_S, RrdFile
 
 TIMELINE = "sim_time"
@@ -82,17 +83,6 @@ def contact_colors(values, vmax: float) -> np.ndarray:
     anchors = np.array([0.0, 0.33, 0.66, 1.0])
     cols = np.array([[40, 70, 200], [40, 180, 90], [240, 210, 40], [220, 30, 30]], dtype=float)
     return np.stack([np.interp(x, anchors, cols[:, i]) for i in range(3)], axis=1).astype(np.uint8)
-
-
-def nice_ceil(x: float) -> float:
-    """Smallest of 1, 2, 2.5, 5 x 10^k that is >= x (x > 0)."""
-    if not x > 0:
-        return 1.0
-    e = 10.0 ** math.floor(math.log10(x))
-    for m in (1.0, 2.0, 2.5, 5.0, 10.0):
-        if m * e >= x * (1 - 1e-12):
-            return m * e
-    return 10.0 * e
 
 
 def _ticks(lo: float, hi: float, n: int = 5) -> np.ndarray:
@@ -270,6 +260,8 @@ class CosimRecorder:
     # ----------------------------------------------------------------- observer interface
     def start(self, info) -> None:
         self._info = info
+        # the well as drawn: computed by the host when it sends the info to a recording process
+        well = getattr(info, "well", None) or well_geometry(info.scenario.axis)
         for fmu, par, entity, _, factor, _ in LIMITS:
             v = info.parameters.get(fmu, {}).get(par)
             if v is not None:
@@ -282,8 +274,7 @@ class CosimRecorder:
                        show_torque_limit=_limit_relevant(self._limits.get("rig/top_drive_torque_limit"),
                                                          env.get("torque_Nm_max")),
                        contact_scale_N_per_m=self._contact_max,
-                       well_points_m=info.scenario.axis.position_m(np.linspace(0.0, info.scenario.axis.total_md_m,
-                                                                               50)))
+                       well_points_m=well["view_points_m"])
         bp = blueprint(**self._bp_args)
         sinks = []
         viewer = rr.GrpcSink(spawn_viewer(self.viewer_port)) if self.spawn else None   # before any file exists
@@ -308,7 +299,7 @@ class CosimRecorder:
         for _, _, entity, label, _, col in LIMITS:
             if entity in self._limits:
                 rec.log(entity, rr.SeriesLines(names=label, colors=[_rgb(col)], widths=[1.0]), static=True)
-        self._log_well(info)
+        self._log_well(well)
         for key, (root, _, attr, factor, unit, col) in PROFILE_VIEWS.items():
             lo = min(0.0, env.get(f"{attr}_min", 0.0) * factor)
             hi = max(env.get(f"{attr}_max", 1.0) * factor, lo + 1e-9)
@@ -532,18 +523,14 @@ class CosimRecorder:
         else:
             rec.log(f"{root}/axes/zero", rr.Clear(recursive=False))
 
-    def _log_well(self, info) -> None:
-        """Static well trajectory (from the scenario axis), rig marker and view coordinates."""
-        axis = info.scenario.axis
-        md = np.linspace(0.0, axis.total_md_m, 600)
-        xyz = np.asarray(axis.position_m(md))
+    def _log_well(self, well: Mapping) -> None:
+        """Static well trajectory (recording_data.well_geometry), rig marker and view coordinates."""
+        xyz, marks = well["trajectory_m"], well["marks_md_m"]
         rec = self.rec
         rec.log("well", rr.ViewCoordinates.FRD, static=True)   # x north, y east, z down (TVD)
         rec.log("well/trajectory", rr.LineStrips3D([xyz], colors=[[160, 160, 160]], radii=-1.5), static=True)
-        step = nice_ceil(axis.total_md_m / 5)
-        marks = np.arange(step, axis.total_md_m - 0.5 * step, step)
         if len(marks):
-            rec.log("well/md_marks", rr.Points3D(np.asarray(axis.position_m(marks)), radii=-2.5,
+            rec.log("well/md_marks", rr.Points3D(well["marks_m"], radii=-2.5,
                                                  colors=[[200, 200, 200]], labels=[f"{m:.0f} m" for m in marks],
                                                  show_labels=True), static=True)
         rec.log("well/rig", rr.Points3D([xyz[0]], radii=-6.0, colors=[[255, 255, 255]], labels=["rig (MD 0)"],

@@ -367,7 +367,8 @@ def bench_cosim(tab: Table, quick: bool, fmu_dir: Path | None, out: dict, tmp: P
         tab.add(f"cosim demo `torquedrag cosim trip_out.toml` ({what}; 150 s, 1500 steps): start-up", r["startup_s"],
                 value_text=f"{fmt_t(r['startup_s'])} = {100 * share:.0f} % of {fmt_t(r['process_wall_s'])}",
                 goal="< 30 %" if rrd else "", ratio=None,
-                note=f"interpreter + imports {fmt_t(r['import_s'])}, then parsing, scenario, FMU extraction and "
+                note=f"interpreter + CLI import {fmt_t(r['import_s'])}, then parsing, the recording process "
+                     f"started (it imports rerun alongside), scenario and solver imports, FMU extraction and "
                      f"instantiation (kernels from the numba cache), initialisation; first run after the FMU build "
                      f"{fmt_t(first['process_wall_s'])} (start-up {fmt_t(first['startup_s'])})")
         tab.add(f"cosim demo ({what}): stepping", r["stepping_s"],

@@ -183,20 +183,29 @@ def cmd_cli_cosim(fmu_dir: str, scenario: str, t_process: float, rrd: str = "") 
     ends the process itself (os._exit after hosting FMUs): the figures are printed from that exit."""
     t0 = time.perf_counter()
     import torquedrag.cli  # noqa: F401
-    from torquedrag.cosim import master
+    import torquedrag.cli.cosim as cli_cosim
 
     cm = sys.modules["torquedrag.cli.main"]
     marks = {}
-    loop = master.step_loop
+    import_master = cli_cosim._import_master
 
-    def timed_loop(*a, **k):
-        marks["start"] = time.perf_counter()
-        try:
-            return loop(*a, **k)
-        finally:
-            marks["finish"] = time.perf_counter()
+    def timed_import():
+        # the master is imported where the command imports it (after the recording process started),
+        # not before main: its step loop is timed from there
+        master = import_master()
+        loop = master.step_loop
 
-    master.step_loop = timed_loop
+        def timed_loop(*a, **k):
+            marks["start"] = time.perf_counter()
+            try:
+                return loop(*a, **k)
+            finally:
+                marks["finish"] = time.perf_counter()
+
+        master.step_loop = timed_loop
+        return master
+
+    cli_cosim._import_master = timed_import
 
     def report_and_exit(code):
         t_end = time.perf_counter()

@@ -32,6 +32,20 @@ PROFILE_FIELDS = ("md_m", "axial_force_N", "torque_Nm", "contact_force_N_per_m",
 _HEAD = struct.Struct("<Q")
 
 
+#: pipe buffer asked for (Linux F_SETPIPE_SZ): a few seconds of the run (a profile is ~60 kB) while the
+#: recording process is still importing rerun, so that the host's steps do not wait for it
+PIPE_BYTES = 1 << 20
+
+
+def _grow_pipe(f) -> None:
+    try:
+        import fcntl
+
+        fcntl.fcntl(f.fileno(), getattr(fcntl, "F_SETPIPE_SZ", 1031), PIPE_BYTES)
+    except (ImportError, OSError):   # not Linux, or above /proc/sys/fs/pipe-max-size: the default buffer
+        pass
+
+
 def _send(f, msg) -> None:
     data = pickle.dumps(msg, protocol=pickle.HIGHEST_PROTOCOL)
     f.write(_HEAD.pack(len(data)) + data)
@@ -113,6 +127,7 @@ class RecorderProcess:
         self._proc = subprocess.Popen(
             [sys.executable, "-c", "from torquedrag.viz.recorder_process import child_main; child_main()"],
             stdin=subprocess.PIPE, stdout=subprocess.PIPE, env=env)
+        _grow_pipe(self._proc.stdin)
         self._send(("init", {"rrd_path": None if rrd_path is None else str(rrd_path), "spawn": bool(spawn),
                              "viewer_port": int(viewer_port), "flush_every": self.flush_every,
                              "one_line_warnings": bool(one_line_warnings)}))
@@ -255,7 +270,10 @@ def child_main() -> None:
             elif kind == "close":
                 rec.close()
                 _send(out, ("ok",))
-                return
+                # everything is written and renamed: skip the interpreter's and rerun's teardown, which the
+                # host would otherwise wait for (~0.1 s)
+                sys.stderr.flush()
+                os._exit(0)
     except Exception as e:   # sent to the host, which raises it (OutputError, InputError) or calls it a bug
         try:
             _send(out, _error_message(e))

@@ -220,3 +220,57 @@ def test_deadlock_recording_shows_the_stall(fmu_dir, tmp_path):
     assert t[-1] == pytest.approx(res.summary["lock_up_time_s"])
     _, texts = _column(store, "/events", "TextLog:text")
     assert any("LOCK-UP" in x for row in texts for x in row)
+
+
+def _rows(path):
+    """Every logged row of a recording, per (entity, static), sorted; the recording's own properties (its
+    start time) left out: two recordings of one run compare equal."""
+    out = {}
+    for c in _store(path).stream().to_chunks():
+        if str(c.entity_path) == "/__properties":
+            continue
+        t = c.to_record_batch().to_pydict()
+        cols = sorted(n for n in t if "RowId" not in n)
+        out.setdefault((str(c.entity_path), c.is_static), []).extend(
+            repr([(n, t[n][i]) for n in cols]) for i in range(c.num_rows))
+    return {k: sorted(v) for k, v in out.items()}
+
+
+@pytest.mark.integration
+def test_recording_process_writes_what_the_recorder_writes_in_process(short_run, fmu_dir, tmp_path):
+    # the CLI records in a process of its own (viz.recorder_process): the same run recorded that way holds the
+    # same rows, entity by entity, as the in-process CosimRecorder's recording of short_run
+    from torquedrag.cosim.master import run_cosim
+    from torquedrag.viz.recorder_process import RecorderProcess
+
+    res, rrd, _, sc = short_run
+    other = tmp_path / "process.rrd"
+    rec = RecorderProcess(rrd_path=other)
+    try:
+        res2 = run_cosim(sc, fmu_dir=fmu_dir, observer=rec)
+    finally:
+        rec.close()
+    np.testing.assert_array_equal(res2["hookload_N"], res["hookload_N"])   # the same run
+    a, b = _rows(rrd), _rows(other)
+    assert sorted(a) == sorted(b)
+    assert all(a[k] == b[k] for k in a), [k for k in a if a[k] != b[k]][:5]
+    assert rec._proc.returncode == 0 and [p.name for p in tmp_path.iterdir()] == ["process.rrd"]
+
+
+@pytest.mark.integration
+def test_recording_process_error_is_raised_in_the_host(short_run, fmu_dir, tmp_path):
+    # an output folder that cannot be made (a file stands where it should be): the recording process fails at
+    # the start of the run, the host raises its OutputError (one line in the CLI, exit 2), nothing is left
+    from torquedrag.cosim.master import run_cosim
+    from torquedrag.errors import OutputError
+    from torquedrag.viz.recorder_process import RecorderProcess
+
+    _, _, _, sc = short_run
+    (tmp_path / "blocker").write_text("a file, not a folder")
+    rec = RecorderProcess(rrd_path=tmp_path / "blocker" / "run.rrd")
+    with pytest.raises(OutputError, match=r"^--rrd: .*blocker.*cannot create the folder"):
+        try:
+            run_cosim(sc, fmu_dir=fmu_dir, observer=rec)
+        finally:
+            rec.close()
+    assert rec._proc.returncode is not None and [p.name for p in tmp_path.iterdir()] == ["blocker"]

@@ -227,17 +227,19 @@ def _fix_filename(code, path: str):
     return code
 
 
-def _use_bytecode_cache(resources: str) -> None:
-    """Python files under ``resources`` load through _CachedSourceLoader (their folders' finders)."""
+def _use_bytecode_cache(resources: str):
+    """Python files under ``resources`` load through _CachedSourceLoader (their folders' finders); returns
+    the loader class (for the adapter script, loaded by path), None without a writable cache folder."""
     root = _pyc_root()
     if root is None:
-        return
+        return None
     loader = type("_Loader", (_CachedSourceLoader,), {"root": root})
     details = [(loader, importlib.machinery.SOURCE_SUFFIXES),
                (importlib.machinery.SourcelessFileLoader, importlib.machinery.BYTECODE_SUFFIXES)]
     for folder, dirs, _ in os.walk(resources):
         dirs[:] = [d for d in dirs if d != "__pycache__"]
         sys.path_importer_cache[folder] = importlib.machinery.FileFinder(folder, *details)
+    return loader
 
 
 # ---------------------------------------------------------------------------------------------- builds
@@ -253,10 +255,13 @@ class Build:
         parent.__doc__ = f"torquedrag FMU build {key}: packed code from {resources}"
         sys.modules[self.package] = parent
         try:
-            _use_bytecode_cache(resources)
+            cached = _use_bytecode_cache(resources)
             self.builtins = dict(builtins.__dict__, __import__=self._import)
             name = f"{self.package}.{module_name}"
-            mspec = importlib.util.spec_from_file_location(name, os.path.join(resources, module_name + ".py"))
+            script = os.path.join(resources, module_name + ".py")
+            # the adapter script's bytecode from the cache too (it was compiled anew on every run)
+            mspec = importlib.util.spec_from_file_location(
+                name, script, loader=cached(name, script) if cached is not None else None)
             module = importlib.util.module_from_spec(mspec)
             module.__dict__["__builtins__"] = self.builtins
             sys.modules[name] = module

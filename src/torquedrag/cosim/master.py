@@ -545,7 +545,11 @@ class _ProfileModel:
     def envelope(self, bit_depth_m: float, spec: CosimSpec) -> dict[str, float]:
         """Min/max of the profiles at ``bit_depth_m`` over the schedule's commands (plot ranges only)."""
         env: dict[str, float] = {}
+        seen = set()   # a command repeated in the schedule gives the same profiles (nothing observed yet)
         for s in spec.schedule:
+            if (s.block_velocity_m_per_s, s.rpm) in seen:
+                continue
+            seen.add((s.block_velocity_m_per_s, s.rpm))
             p = self.solve(bit_depth_m, s.block_velocity_m_per_s, s.rpm).profiles
             for attr in ("axial_force_N", "torque_Nm", "contact_force_N_per_m"):
                 a = np.asarray(getattr(p, attr))

@@ -126,7 +126,10 @@ class RecorderProcess:
         env["PYTHONPATH"] = os.pathsep.join([root] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
         self._proc = subprocess.Popen(
             [sys.executable, "-c", "from torquedrag.viz.recorder_process import child_main; child_main()"],
-            stdin=subprocess.PIPE, stdout=subprocess.PIPE, env=env)
+            stdin=subprocess.PIPE, stdout=subprocess.PIPE, env=env,
+            # its own process group: a Ctrl-C at the terminal reaches the command only (also while this process
+            # starts, before it ignores the signals), which then finishes the recording
+            **({"process_group": 0} if os.name == "posix" else {}))
         _grow_pipe(self._proc.stdin)
         self._send(("init", {"rrd_path": None if rrd_path is None else str(rrd_path), "spawn": bool(spawn),
                              "viewer_port": int(viewer_port), "flush_every": self.flush_every,

@@ -274,3 +274,27 @@ def test_recording_process_error_is_raised_in_the_host(short_run, fmu_dir, tmp_p
         finally:
             rec.close()
     assert rec._proc.returncode is not None and [p.name for p in tmp_path.iterdir()] == ["blocker"]
+
+
+def test_cli_records_in_this_process_when_no_second_interpreter_starts(tmp_path, monkeypatch):
+    # torquedrag cosim's recorder: a process of its own, or (Popen refused: OSError) the CosimRecorder here
+    import argparse
+    import subprocess
+
+    from torquedrag.cli.cosim import _recorder
+    from torquedrag.viz.recorder_process import RecorderProcess
+
+    args = argparse.Namespace(rrd=str(tmp_path / "run.rrd"), spawn=False, viewer_port=9876, debug=False)
+    rec = _recorder(args)
+    assert isinstance(rec, RecorderProcess)
+    rec.close()   # never started: the process is ended, nothing written
+    assert rec._proc.returncode is not None and list(tmp_path.iterdir()) == []
+
+    def refuse(*a, **k):
+        raise OSError("no interpreter here")
+
+    monkeypatch.setattr(subprocess, "Popen", refuse)
+    rec = _recorder(args)
+    assert isinstance(rec, rl.CosimRecorder)
+    rec.close()
+    assert list(tmp_path.iterdir()) == []

@@ -62,10 +62,19 @@ def _recorder(args):
     if importlib.util.find_spec("rerun") is None:
         raise InputError("torquedrag cosim", "rerun", None,
                          "rerun-sdk is not installed: pip install 'torquedrag[cosim]'")
-    from ..viz.recorder_process import RecorderProcess
+    import os
 
-    return RecorderProcess(rrd_path=args.rrd, spawn=args.spawn, viewer_port=args.viewer_port,
-                           one_line_warnings=not getattr(args, "debug", False))
+    if os.name == "posix" and sys.executable:
+        from ..viz.recorder_process import RecorderProcess
+
+        try:
+            return RecorderProcess(rrd_path=args.rrd, spawn=args.spawn, viewer_port=args.viewer_port,
+                                   one_line_warnings=not getattr(args, "debug", False))
+        except OSError:   # no second interpreter can be started here: record in this process
+            pass
+    from ..viz.rerun_log import CosimRecorder   # in this process (Windows: no select() on pipes)
+
+    return CosimRecorder(rrd_path=args.rrd, spawn=args.spawn, viewer_port=args.viewer_port)
 
 
 def summary_text(s, rrd=None) -> str:

@@ -63,7 +63,9 @@ def machine() -> dict:
             versions[mod] = None
     return {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(), "platform": platform.platform(),
             "versions": versions, "torquedrag": td.__version__, "kernel_compiled": kernel.COMPILED,
-            "kernel_cache": kernel.CACHE_DIR, "load_average": list(os.getloadavg())}
+            "kernel_cache": kernel.CACHE_DIR, "load_average": list(os.getloadavg()),
+            # set, every process compiles the package's modules anew (no __pycache__): start-up figures include it
+            "PYTHONDONTWRITEBYTECODE": bool(os.environ.get("PYTHONDONTWRITEBYTECODE"))}
 
 
 def per_call(fn, batch: int, repeats: int) -> float:
@@ -398,7 +400,9 @@ def main(argv=None) -> int:
     print(f"machine: {info['cpu']}, {info['cores']} cores (run pinned to CPU {cpu}), load average "
           f"{' '.join(f'{x:.2f}' for x in info['load_average'])}; Python {info['python']}, "
           + ", ".join(f"{k} {v}" for k, v in info["versions"].items() if v) + f"; torquedrag {info['torquedrag']}, "
-          f"kernel {'compiled' if info['kernel_compiled'] else 'pure Python'}", flush=True)
+          f"kernel {'compiled' if info['kernel_compiled'] else 'pure Python'}"
+          + ("; PYTHONDONTWRITEBYTECODE set: each process compiles the package's modules" if
+             info["PYTHONDONTWRITEBYTECODE"] else ""), flush=True)
     out: dict = {"machine": info, "quick": args.quick}
     tab = Table()
     prep = td.prepare(td.load_scenario(IDEAL))

@@ -136,7 +136,7 @@ def bench_start(tab: Table, quick: bool, out: dict):
     """Process start: import, numba cache load; cold compile (an empty cache folder) in the full run."""
     warm = worker("start", IDEAL)
     out["start_warm"] = warm
-    tab.add("import torquedrag (fresh process)", warm["import_s"], note="numba, scipy imports")
+    tab.add("import torquedrag (fresh process)", warm["import_s"], note="numpy, numba imports")
     tab.add("first solve in a process (compiled kernel loaded from the cache)", warm["first_solve_s"],
             note=f"cache hits {warm['cache_hits']}, misses {warm['cache_misses']}")
     if not quick and kernel.COMPILED:

@@ -83,3 +83,16 @@ def test_elastic_string_stretch_at_rest_is_the_true_force_stretch(mud_vertical):
     closed = G * L**2 / (2 * E) * (RHO_S - 2 * (1 - NU) * RHO_F)
     assert o.stretch_m == pytest.approx(closed, rel=1e-3)
     assert abs(o.stretch_m / (G * L**2 / (2 * E) * (RHO_S - RHO_F)) - 1) > 0.05
+
+
+def test_one_section_pressure_stretch_is_the_library_formula(mud_vertical):
+    # the elastic string takes the one-section pressure stretch in closed form, -(1 - 2 nu) p / E per length
+    # (pressure_strain with the same mud inside and out); it must be the library's term summed over the elements
+    s = make_string(mud_vertical, dynamics="elastic", bit_depth_m=L_V - 20.0)
+    s.step(0.1, 0.0, 0.0)
+    lo = np.linspace(0.0, 1500.0, 41)[:-1]
+    hi = lo + 1500.0 / 40
+    pmud = RHO_F * G * 0.5 * (lo + hi)                       # vertical well: TVD = MD
+    ref = float(np.sum(pressure_strain(pmud, pmud, OD, ID, E, NU) * (hi - lo)))
+    assert s._pressure_stretch(1500.0, lo, hi) == pytest.approx(ref, rel=1e-12)
+    assert ref == pytest.approx(-(1 - 2 * NU) * RHO_F * G * 1500.0 ** 2 / (2 * E), rel=1e-12)

@@ -176,6 +176,7 @@ class ElasticString:
             self._sec_part = self._section_part(0.0, None, None)
         self._window: deque = deque()
         self._wmin: deque = deque(); self._wmax: deque = deque()
+        self._mono_min: deque = deque(); self._mono_max: deque = deque()   # the window's running min / max
         self._wsum = 0.0; self._wcnt = 0.0
         self._time_s = 0.0
         self._last: StepOutputs | None = None
@@ -247,10 +248,12 @@ class ElasticString:
         self._time_s = float(s["time"])
         self._inp_key = None
         self._window, self._wmin, self._wmax = deque(), deque(), deque()
+        self._mono_min, self._mono_max = deque(), deque()
         self._wsum = self._wcnt = 0.0
         for t, s_, c_, lo, hi in s["window"]:
             self._window.append((t, s_, c_)); self._wmin.append(lo); self._wmax.append(hi)
             self._wsum += s_; self._wcnt += c_
+            self._push_extremes(t, lo, hi)
         if "wsum" in s:
             self._wsum, self._wcnt = float(s["wsum"]), float(s["wcnt"])
         self._ref_L = self._geom_L = None
@@ -419,13 +422,13 @@ class ElasticString:
         stretch from the true force is F/EA plus this."""
         sc = self.scenario
         secs = sc.string.sections
-        n = len(lo)
-        if len(secs) == 1:
-            prop = lambda vals: np.full(n, float(vals[0]))  # noqa: E731
-        else:
-            prop = lambda vals: sc.string.property_profile(vals, L, lo, hi)  # noqa: E731
         tvd = np.interp(0.5 * (lo + hi), self._prep.grid.s_m, self._prep.grid.pos_m[:, 2])
         pmud = sc.fluid.mud_density_kg_per_m3 * G * tvd
+        if len(secs) == 1:   # the geometry is refreshed every GEOMETRY_TOLERANCE_m: the one-section case in closed form
+            # pressure_strain with the same mud inside and out, p_i = p_o = p: (1 - 2 nu) p (A_i - A_o) / (E A_s)
+            # = -(1 - 2 nu) p / E (A_o - A_i = A_s), whatever the diameters
+            return float(-(1.0 - 2.0 * POISSON) / secs[0].youngs_modulus_Pa * np.dot(pmud, hi - lo))
+        prop = lambda vals: sc.string.property_profile(vals, L, lo, hi)  # noqa: E731
         return float(np.sum(pressure_strain(pmud, pmud, prop([s_.od_m for s_ in secs]), prop([s_.id_m for s_ in secs]),
                                             prop([s_.youngs_modulus_Pa for s_ in secs]), POISSON) * (hi - lo)))
 
@@ -615,17 +618,33 @@ class ElasticString:
         self._window.append((t, stats[2], stats[3]))
         self._wmin.append(stats[0]); self._wmax.append(stats[1])
         self._wsum += stats[2]; self._wcnt += stats[3]
-        while self._window and self._window[0][0] <= t - self._ep.stick_slip_window_s + 1e-9:
+        self._push_extremes(t, stats[0], stats[1])
+        cut = t - self._ep.stick_slip_window_s + 1e-9
+        while self._window and self._window[0][0] <= cut:
             _, s_, c_ = self._window.popleft()
             self._wmin.popleft(); self._wmax.popleft()
             self._wsum -= s_; self._wcnt -= c_
+        for mono in (self._mono_min, self._mono_max):
+            while mono and mono[0][0] <= cut:
+                mono.popleft()
+
+    def _push_extremes(self, t: float, lo: float, hi: float) -> None:
+        """Monotonic queues of the window's step minima and maxima (the sliding-window extremum: each entry
+        is pushed and popped once, so min/max of the window cost O(1) per step instead of O(window))."""
+        mn, mx = self._mono_min, self._mono_max
+        while mn and mn[-1][1] >= lo:
+            mn.pop()
+        mn.append((t, lo))
+        while mx and mx[-1][1] <= hi:
+            mx.pop()
+        mx.append((t, hi))
 
     def severity(self) -> float:
         """Stick-slip severity (max - min) / mean of the bit rpm over the window [1] (0 below a 1 rpm mean)."""
         if not self._window:
             return 0.0
-        lo = min(self._wmin)
-        hi = max(self._wmax)
+        lo = self._mono_min[0][1]   # = min(self._wmin), kept as the window slides (_push_extremes)
+        hi = self._mono_max[0][1]
         mean = self._wsum / max(self._wcnt, 1.0)
         if abs(mean) < MIN_MEAN_RPM:   # no rotation to speak of
             return 0.0
@@ -655,14 +674,14 @@ class ElasticString:
                 f"cannot rotate: surface torque {torque / 1e3:.2f} kN·m exceeds the top-drive limit {tq / 1e3:.2f} kN·m"
         stretch = float(np.dot(self._T, self._flex_a)) + self._stretch_p
         twist = float(np.dot(self._Q, self._flex_t)) / (2.0 * math.pi)
-        return StepOutputs(hookload_N=hook, surface_torque_Nm=torque, bit_depth_m=L,
-                           surface_axial_force_N=surface, max_contact_force_N_per_m=float(o[kn.O_XMAX]),
-                           lock_up=lock, lock_up_reason=why, operation_code=self.operation_code(a, rpm),
-                           axial_velocity_m_per_s=a, rpm=rpm, weight_on_bit_N=wob,
-                           torque_on_bit_Nm=float(o[kn.O_TOB]) + tob_ext, bit_rpm=float(self._w[-1] / RPM),
-                           bit_velocity_m_per_s=float(self._v[-1]), stretch_m=stretch, twist_turns=twist,
-                           stick_slip_severity=self.severity(), on_bottom=bool(L >= H and o[kn.O_WOB] > 0.0),
-                           hole_depth_m=H, rop_m_per_s=float(o[kn.O_ROP]))
+        return StepOutputs._from_values({
+            "hookload_N": hook, "surface_torque_Nm": torque, "bit_depth_m": L, "surface_axial_force_N": surface,
+            "max_contact_force_N_per_m": float(o[kn.O_XMAX]), "lock_up": lock, "lock_up_reason": why,
+            "operation_code": self.operation_code(a, rpm), "axial_velocity_m_per_s": a, "rpm": rpm,
+            "weight_on_bit_N": wob, "torque_on_bit_Nm": float(o[kn.O_TOB]) + tob_ext,
+            "bit_rpm": float(self._w[-1] / RPM), "bit_velocity_m_per_s": float(self._v[-1]), "stretch_m": stretch,
+            "twist_turns": twist, "stick_slip_severity": self.severity(),
+            "on_bottom": bool(L >= H and o[kn.O_WOB] > 0.0), "hole_depth_m": H, "rop_m_per_s": float(o[kn.O_ROP])})
 
 
 __all__ = ["ElasticString", "ElasticParams", "POISSON", "MAX_RPM", "OPERATION_CODES"]

@@ -147,19 +147,36 @@ class StepOutputs:
     rop_m_per_s: float = 0.0               # rate of penetration [m/s]
 
     def __post_init__(self):
-        for k in ("hookload_N", "surface_torque_Nm", "bit_depth_m", "surface_axial_force_N",
-                  "max_contact_force_N_per_m", "bit_rpm", "stretch_m", "twist_turns", "stick_slip_severity"):
-            v = getattr(self, k)
-            if not math.isfinite(v):
-                raise SolverError(f"the solve gave a non-finite {k} = {v!r}")
-        if self.operation_code not in OPERATION_CODES:
-            raise InputError("StepOutputs", "operation_code", self.operation_code,
-                             f"expected one of {sorted(OPERATION_CODES)}")
+        _check_step_outputs(self.__dict__)
+
+    @classmethod
+    def _from_values(cls, values: dict) -> "StepOutputs":
+        """The same frozen StepOutputs from a dict of every field, without the generated ``__init__`` (the
+        elastic string's per-step path: about 3 µs less a step); the same checks as ``__post_init__``."""
+        _check_step_outputs(values)
+        obj = object.__new__(cls)
+        obj.__dict__.update(values)
+        return obj
 
     @property
     def operation(self) -> str:
         """Meaning of :attr:`operation_code`."""
         return OPERATION_CODES[self.operation_code]
+
+
+_FINITE_OUTPUTS = ("hookload_N", "surface_torque_Nm", "bit_depth_m", "surface_axial_force_N",
+                   "max_contact_force_N_per_m", "bit_rpm", "stretch_m", "twist_turns", "stick_slip_severity")
+
+
+def _check_step_outputs(values: dict) -> None:
+    """SolverError for a non-finite load, InputError for an unknown operation code (StepOutputs' checks)."""
+    for k in _FINITE_OUTPUTS:
+        v = values[k]
+        if not math.isfinite(v):
+            raise SolverError(f"the solve gave a non-finite {k} = {v!r}")
+    if values["operation_code"] not in OPERATION_CODES:
+        raise InputError("StepOutputs", "operation_code", values["operation_code"],
+                         f"expected one of {sorted(OPERATION_CODES)}")
 
 
 class StringStepper:

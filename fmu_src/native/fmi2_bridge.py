@@ -173,9 +173,16 @@ def read_model_description(path: str) -> tuple[ET.Element, dict[int, list[Variab
 def _pyc_root() -> str | None:
     """Folder of the packed code's compiled bytecode, shared by every extraction of every build (an FMU is
     unzipped into a new folder per run, where Python's own __pycache__ would be compiled anew each time):
-    $TORQUEDRAG_PYC_DIR, else <user cache>/torquedrag/fmu-pyc; None: not writable (then compiled per run)."""
-    root = os.environ.get("TORQUEDRAG_PYC_DIR") or os.path.join(
-        os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache"), "torquedrag", "fmu-pyc")
+    $TORQUEDRAG_PYC_DIR, else <$XDG_CACHE_HOME or ~/.cache>/torquedrag/fmu-pyc; None (then compiled per run): no
+    home to put it in (HOME empty or unset) or not writable."""
+    root = os.environ.get("TORQUEDRAG_PYC_DIR")
+    if not root:
+        home = os.path.expanduser("~")
+        base = os.environ.get("XDG_CACHE_HOME") or (os.path.join(home, ".cache") if home not in ("", "~", os.sep)
+                                                    else "")
+        root = os.path.join(base, "torquedrag", "fmu-pyc") if base else ""
+    if not os.path.isabs(root):   # no home in the host (HOME empty or unset): no cache, never the host's cwd or /
+        return None
     try:
         os.makedirs(root, exist_ok=True)
     except OSError:
@@ -209,13 +216,16 @@ class _CachedSourceLoader(importlib.machinery.SourceFileLoader):
         except (OSError, ValueError, EOFError, TypeError):
             pass
         code = compile(source, path, "exec", dont_inherit=True)
+        tmp = f"{pyc}.{os.getpid()}.{threading.get_ident()}.tmp"   # one per writer: threads of one host too
         try:
-            tmp = f"{pyc}.{os.getpid()}.tmp"
             with open(tmp, "wb") as f:
                 f.write(head + marshal.dumps(code))
             os.replace(tmp, pyc)
-        except OSError:
-            pass
+        except OSError:   # a full or read-only cache: the code runs, nothing half-written is left
+            try:
+                os.unlink(tmp)
+            except OSError:
+                pass
         return code
 
 

@@ -64,7 +64,8 @@ def _recorder(args):
                          "rerun-sdk is not installed: pip install 'torquedrag[cosim]'")
     import os
 
-    if os.name == "posix" and sys.executable:
+    # a frozen app (PyInstaller, ...): sys.executable is the app, not a Python that runs -c
+    if os.name == "posix" and sys.executable and not getattr(sys, "frozen", False):
         from ..viz.recorder_process import RecorderProcess
 
         try:
@@ -75,6 +76,23 @@ def _recorder(args):
     from ..viz.rerun_log import CosimRecorder   # in this process (Windows: no select() on pipes)
 
     return CosimRecorder(rrd_path=args.rrd, spawn=args.spawn, viewer_port=args.viewer_port)
+
+
+#: longest wait for the recording to close while an error or an interrupt is on its way [s]
+CLOSE_IN_FLIGHT_S = 5.0
+
+
+def _close_quietly(rec) -> None:
+    """Close the recording (left ``FILE.incomplete.rrd``) without raising; a recording process gets
+    :data:`CLOSE_IN_FLIGHT_S`, then it is killed."""
+    try:
+        if hasattr(rec, "abandon"):
+            rec.close(timeout_s=CLOSE_IN_FLIGHT_S)
+        else:
+            rec.close()
+    except BaseException:   # noqa: BLE001 - the error in flight is the one to report
+        if hasattr(rec, "abandon"):
+            rec.abandon()
 
 
 def summary_text(s, rrd=None) -> str:
@@ -117,9 +135,14 @@ def run(args) -> int:
             res = master.run_cosim(sc, spec, fmu_dir=args.fmu_dir, observer=rec, progress=progress)
         except master.CosimFailure as e:
             failure, res = e, e.result
-    finally:
+    except BaseException:
+        # an error or an interrupt is already on its way: closing the recording must not replace it (a dead
+        # recording process would otherwise turn a bug's exit 1 or an interrupt's 130/143 into exit 2)
         if rec is not None:
-            rec.close()
+            _close_quietly(rec)
+        raise
+    if rec is not None:
+        rec.close()
     if res is not None:
         s = dict(res.summary)
         if args.rrd:

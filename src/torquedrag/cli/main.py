@@ -90,8 +90,8 @@ def main(argv=None) -> int:
         print(f"torquedrag: error: {e}", file=sys.stderr)
         code = EXIT_INPUT
     except interrupt.Interrupted as e:
-        print(f"\ntorquedrag: interrupted ({interrupt.signal_name(e.signum)}); no output file was left "
-              "half-written", file=sys.stderr)
+        said = e.detail or "no output file was left half-written"
+        print(f"\ntorquedrag: interrupted ({interrupt.signal_name(e.signum)}); {said}", file=sys.stderr)
         code = e.exit_code
     except KeyboardInterrupt:
         print("\ntorquedrag: interrupted (SIGINT); no output file was left half-written", file=sys.stderr)

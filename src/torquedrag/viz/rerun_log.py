@@ -256,6 +256,9 @@ class CosimRecorder:
         self._closed = False
         self._stream_path: Path | None = None
         self._file: RrdFile | None = None
+        #: rename the finished stream to ``rrd_path`` (False: leave it checked as ``FILE.incomplete.rrd``
+        #: for the caller to rename, as the recording process's host does)
+        self.commit_on_finish = True
 
     # ----------------------------------------------------------------- observer interface
     def start(self, info) -> None:
@@ -415,7 +418,8 @@ class CosimRecorder:
             return
         try:
             _check_rrd(tmp)
-            commit(tmp, self.rrd_path)
+            if self.commit_on_finish:
+                commit(tmp, self.rrd_path)
         except OSError as e:
             tmp.unlink(missing_ok=True)
             raise self._failure(e.strerror or str(e)) from None

@@ -26,6 +26,7 @@ directory on sys.path: a ``rerun.py`` there is not imported).
 """
 from __future__ import annotations
 
+import math
 import os
 import pickle
 import select
@@ -47,6 +48,8 @@ _HEAD = struct.Struct("<Q")
 SEND_TIMEOUT_S = 120.0
 #: longest wait for its reply to "finish"/"close" (its own flushes wait up to rerun_log.FLUSH_TIMEOUT_S) [s]
 REPLY_TIMEOUT_S = 150.0
+#: the same waits once the run was interrupted (SIGINT/SIGTERM): then the signal is what the command reports [s]
+INTERRUPTED_TIMEOUT_S = 10.0
 #: longest wait for it to exit once its pipes are closed, then it is killed [s]
 END_TIMEOUT_S = 5.0
 #: once the host is gone, the time the recording process has to close the stream before it exits [s]
@@ -146,6 +149,7 @@ class RecorderProcess:
         self._closed = False
         self._started = False
         self._committed = False
+        self._signal: int | None = None   # the run stopped for this signal: short waits, then Interrupted
         root = str(Path(__file__).resolve().parents[2])   # the folder holding this torquedrag package
         env = dict(os.environ)
         env["PYTHONPATH"] = os.pathsep.join([root] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
@@ -197,7 +201,12 @@ class RecorderProcess:
         process renames it into place (a stream is renamed only by the host that finished it)."""
         import numpy as np
 
-        self._send(("finish", dict(result.summary), np.asarray(result.time_s, dtype=float)))
+        s = result.summary
+        if s.get("status") == "interrupted" and s.get("signal"):
+            import signal
+
+            self._signal = int(signal.Signals[s["signal"]])
+        self._send(("finish", dict(s), np.asarray(result.time_s, dtype=float)))
         if self._closed:
             return
         self._wait_reply()
@@ -225,7 +234,7 @@ class RecorderProcess:
         try:
             self._send(("close",))
             if not self._closed:
-                self._wait_reply(REPLY_TIMEOUT_S if timeout_s is None else timeout_s)
+                self._wait_reply(timeout_s)
         finally:
             self._end()
 
@@ -247,7 +256,7 @@ class RecorderProcess:
         self._check()
         data = pickle.dumps(msg, protocol=pickle.HIGHEST_PROTOCOL)
         view = memoryview(_HEAD.pack(len(data)) + data)
-        deadline = time.monotonic() + SEND_TIMEOUT_S
+        deadline = time.monotonic() + self._timeout(SEND_TIMEOUT_S)
         try:
             while view:
                 try:
@@ -256,7 +265,7 @@ class RecorderProcess:
                     self._wait_fd(self._in, select.POLLOUT, deadline, "take the run's data")
                     continue
                 view = view[n:]
-                deadline = time.monotonic() + SEND_TIMEOUT_S   # it reads: the deadline is for no progress
+                deadline = time.monotonic() + self._timeout(SEND_TIMEOUT_S)   # it reads: the deadline is for no progress
         except OSError:   # BrokenPipeError: it stopped, its last word says why
             self._wait_reply(5.0)
 
@@ -283,6 +292,9 @@ class RecorderProcess:
                     raise interrupt.Interrupted(signum, f"the recording process was stopped{self._left()}")
                 if time.monotonic() > deadline:
                     self._kill()
+                    if self._signal is not None:   # the run was interrupted: that is what the command says
+                        raise interrupt.Interrupted(self._signal, f"the recording process did not {doing} in "
+                                                                  f"time and was stopped{self._left()}")
                     raise self._error(f"the recording process did not {doing} in time and was stopped"
                                       f"{self._left()}")
         except BaseException:
@@ -302,8 +314,8 @@ class RecorderProcess:
             buf += chunk
         return buf
 
-    def _wait_reply(self, timeout_s: float = None) -> None:
-        deadline = time.monotonic() + (REPLY_TIMEOUT_S if timeout_s is None else timeout_s)
+    def _wait_reply(self, timeout_s: float | None = None) -> None:
+        deadline = time.monotonic() + min(self._timeout(REPLY_TIMEOUT_S), timeout_s or math.inf)
         try:
             head = self._read(_HEAD.size, deadline)
             data = None if head is None else self._read(_HEAD.unpack(head)[0], deadline)
@@ -317,6 +329,9 @@ class RecorderProcess:
         if reply is None:
             raise self._error(f"the recording process stopped (exit code {self._proc.returncode}){self._left()}")
         _raise_error(reply[1], reply[2])
+
+    def _timeout(self, normal_s: float) -> float:
+        return min(normal_s, INTERRUPTED_TIMEOUT_S) if self._signal is not None else normal_s
 
     def _left(self) -> str:
         if self.rrd_path is None or not self._started:

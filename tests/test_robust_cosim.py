@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import os
 import signal
 import subprocess
 import sys
@@ -65,17 +66,163 @@ def test_signal_stops_cosim_at_the_next_step_with_a_readable_rrd(fmu_dir, tmp_pa
     assert _hookload_rows(rrd) == s["steps"] + 1
 
 
+def _children(pid: int) -> list[int]:
+    """Processes whose parent is ``pid`` (Linux /proc)."""
+    out = []
+    for d in Path("/proc").iterdir():
+        if d.name.isdigit():
+            with contextlib.suppress(OSError, IndexError, ValueError):
+                stat = (d / "stat").read_text()
+                if int(stat[stat.rindex(")") + 2:].split()[1]) == pid:
+                    out.append(int(d.name))
+    return out
+
+
+def _recording_process(p, timeout_s: float = 30.0) -> int:
+    """The pid of the recording process of the command ``p`` (torquedrag.viz.recorder_process)."""
+    t_end = time.monotonic() + timeout_s
+    while time.monotonic() < t_end:
+        for c in _children(p.pid):
+            with contextlib.suppress(OSError):
+                if b"child_main" in Path(f"/proc/{c}/cmdline").read_bytes():
+                    return c
+        time.sleep(0.05)
+    pytest.fail("no recording process")
+
+
+def _alive(pid: int) -> bool:
+    """Running (not gone, not a zombie waiting for its parent)."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return False
+    return stat[stat.rindex(")") + 2] != "Z"
+
+
+def _wait_gone(pid: int, timeout_s: float) -> bool:
+    t_end = time.monotonic() + timeout_s
+    while time.monotonic() < t_end:
+        if not _alive(pid):
+            return True
+        time.sleep(0.05)
+    return False
+
+
+@contextlib.contextmanager
+def _reaped(*pids):
+    """Kill what is still running of ``pids`` when the test ends (a failed test leaves no process behind)."""
+    try:
+        yield
+    finally:
+        for pid in pids:
+            if _alive(pid):
+                with contextlib.suppress(OSError):
+                    os.kill(pid, signal.SIGKILL)
+
+
+needs_proc = pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="finds the recording process in /proc")
+
+
+@needs_proc
 def test_kill_9_leaves_only_the_marked_incomplete_stream(fmu_dir, tmp_path):
+    # the command killed -9: its recording process (review18 #1) exits within a few seconds (it watches its
+    # parent), holds none of the command's pipes, and never renames the stream into place
     rrd = tmp_path / "run.rrd"
     rrd.write_bytes(b"previous recording")
     p = _start(COSIM / "trip_out.toml", "--fmu-dir", fmu_dir, "--rrd", rrd)
     stream = tmp_path / "run.incomplete.rrd"
-    _wait_for_stream(p, stream)
-    p.kill()
-    p.communicate(timeout=60)
+    child = _recording_process(p)
+    with _reaped(child):
+        _wait_for_stream(p, stream)
+        p.kill()
+        p.communicate(timeout=30)     # returns: the recording process does not hold the command's stdout/stderr
+        assert _wait_gone(child, 15.0), "the recording process outlived the command"
     assert rrd.read_bytes() == b"previous recording"   # the old file is untouched
     assert stream.stat().st_size > 200_000              # the part is kept, marked incomplete by its name
     assert leftovers(tmp_path) == ["run.incomplete.rrd"]
+
+
+@needs_proc
+def test_host_killed_while_the_viewer_does_not_read_leaves_no_recording_process(fmu_dir, tmp_path):
+    # review18 #1: a viewer port that accepts connections and never reads (a frozen viewer): the recording
+    # process sits in rerun's flush (up to 120 s); the command killed -9 must still end it within a few
+    # seconds, return its pipes at once (a $(...) or capture_output caller would wait) and leave run.rrd alone
+    import socket
+
+    lsn = socket.socket()
+    lsn.bind(("127.0.0.1", 0))
+    lsn.listen(64)
+    port = lsn.getsockname()[1]
+    rrd = tmp_path / "run.rrd"
+    try:
+        p = _start(COSIM / "trip_out.toml", "--fmu-dir", fmu_dir, "--rrd", rrd, "--spawn", "--viewer-port", port)
+        child = _recording_process(p)
+        with _reaped(child):
+            _wait_for_stream(p, tmp_path / "run.incomplete.rrd", min_bytes=10_000)
+            time.sleep(1.0)
+            p.kill()
+            p.communicate(timeout=30)
+            assert _wait_gone(child, 15.0), "the recording process outlived the command"
+    finally:
+        lsn.close()
+    assert leftovers(tmp_path) == ["run.incomplete.rrd"] and not rrd.exists()
+
+
+@needs_proc
+def test_recording_process_killed_is_one_line_exit_2(fmu_dir, tmp_path):
+    # review18 #4: the recording process killed -9 mid-run: the command says so in one line, names the stream
+    # it leaves, exits 2 and does not hang
+    rrd = tmp_path / "run.rrd"
+    p = _start(COSIM / "trip_out.toml", "--fmu-dir", fmu_dir, "--rrd", rrd)
+    child = _recording_process(p)
+    with _reaped(child):
+        _wait_for_stream(p, tmp_path / "run.incomplete.rrd")
+        os.kill(child, signal.SIGKILL)
+        out, err = p.communicate(timeout=60)
+    assert p.returncode == 2, err
+    line = one_error_line(err)
+    assert line.startswith(f"torquedrag: error: --rrd: {rrd}: the recording process stopped"), line
+    assert "run.incomplete.rrd is left" in line
+    assert not rrd.exists()
+
+
+@needs_proc
+def test_stalled_recording_process_does_not_hold_up_sigterm(fmu_dir, tmp_path):
+    # review18 #2: the recording process stopped (SIGSTOP: it reads nothing, answers nothing), then SIGTERM to
+    # the command: exit 143 without a second signal, the stream is not renamed into place, the process killed
+    rrd = tmp_path / "run.rrd"
+    p = _start(COSIM / "trip_out.toml", "--fmu-dir", fmu_dir, "--rrd", rrd)
+    child = _recording_process(p)
+    with _reaped(child):
+        _wait_for_stream(p, tmp_path / "run.incomplete.rrd")
+        os.kill(child, signal.SIGSTOP)
+        time.sleep(0.5)
+        p.send_signal(signal.SIGTERM)
+        try:
+            out, err = p.communicate(timeout=60)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            pytest.fail("the command did not stop on SIGTERM while its recording process was stalled")
+        assert _wait_gone(child, 15.0)
+    assert p.returncode == 143, err
+    assert "Traceback" not in err and "torquedrag: interrupted (SIGTERM)" in err
+    assert not rrd.exists() and leftovers(tmp_path) == ["run.incomplete.rrd"]
+
+
+def test_files_in_the_working_directory_do_not_shadow_the_recording_process(fmu_dir, tmp_path):
+    # review18 #3: a rerun.py, select.py or torquedrag/ in the working directory is not what the recording
+    # process imports (python -P); the command itself is started with -P too, so only the child is tested
+    for name in ("rerun.py", "select.py", "numpy.py"):
+        (tmp_path / name).write_text("raise SystemExit(5)\n")
+    (tmp_path / "torquedrag").mkdir()
+    (tmp_path / "torquedrag" / "__init__.py").write_text("raise SystemExit(5)\n")
+    rrd = tmp_path / "out" / "run.rrd"
+    rrd.parent.mkdir()
+    r = subprocess.run([sys.executable, "-P", "-m", "torquedrag.cli", "cosim", str(COSIM / "trip_out.toml"),
+                        "--fmu-dir", str(fmu_dir), "--rrd", str(rrd)], cwd=tmp_path, env=ENV,
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert rrd.exists() and [q.name for q in rrd.parent.iterdir()] == ["run.rrd"]
 
 
 def test_read_only_rrd_folder_fails_before_the_fmus_load(fmu_dir, read_only_dir):

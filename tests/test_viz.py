@@ -289,6 +289,7 @@ def test_cli_records_in_this_process_when_no_second_interpreter_starts(tmp_path,
     assert isinstance(rec, RecorderProcess)
     rec.close()   # never started: the process is ended, nothing written
     assert rec._proc.returncode is not None and list(tmp_path.iterdir()) == []
+    assert rec._proc.stdin.closed and rec._proc.stdout.closed   # review18 #5: no pipe left open
 
     def refuse(*a, **k):
         raise OSError("no interpreter here")
@@ -298,3 +299,107 @@ def test_cli_records_in_this_process_when_no_second_interpreter_starts(tmp_path,
     assert isinstance(rec, rl.CosimRecorder)
     rec.close()
     assert list(tmp_path.iterdir()) == []
+
+
+def test_frozen_app_records_in_this_process(tmp_path, monkeypatch):
+    # review18 #8: in a frozen app sys.executable is the app itself, which cannot run "-c": record in process
+    import argparse
+    import sys
+
+    from torquedrag.cli.cosim import _recorder
+
+    monkeypatch.setattr(sys, "frozen", True, raising=False)
+    rec = _recorder(argparse.Namespace(rrd=str(tmp_path / "run.rrd"), spawn=False, viewer_port=9876, debug=False))
+    assert isinstance(rec, rl.CosimRecorder)
+    rec.close()
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_recording_process_pipes_above_fd_1024(tmp_path):
+    # review18 #6: select() refuses fds >= 1024 (ValueError); the host polls its pipes with poll(). In a process
+    # of its own, with 1100 fds taken first so that the pipes get numbers above 1024
+    import subprocess
+    import sys
+
+    code = f"""
+import os, resource, sys
+soft, hard = resource.getrlimit(resource.RLIMIT_NOFILE)
+want = 4096 if hard == resource.RLIM_INFINITY else min(hard, 4096)
+if want < 1200:
+    sys.exit(77)
+resource.setrlimit(resource.RLIMIT_NOFILE, (want, hard))
+held = [os.dup(0) for _ in range(1100)]
+from torquedrag.viz.recorder_process import RecorderProcess
+rec = RecorderProcess(rrd_path={str(tmp_path / "run.rrd")!r})
+assert rec._in > 1024 and rec._out > 1024, (rec._in, rec._out)
+rec._check()
+rec.close()
+print("ok")
+"""
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    if r.returncode == 77:
+        pytest.skip("the fd limit cannot be raised above 1200 here")
+    assert r.returncode == 0 and r.stdout.strip() == "ok", r.stderr
+
+
+def test_stalled_recording_process_after_an_interrupted_run_ends_as_interrupted(tmp_path):
+    # review18 #2: the run stopped for SIGTERM (the step loop took the signal), then the recording process does
+    # not answer "finish" (stopped): the host waits INTERRUPTED_TIMEOUT_S at most, kills it and reports the
+    # interrupt (exit 143 in the CLI), never renaming the stream
+    import os
+    import signal
+    import time
+    from types import SimpleNamespace
+
+    from torquedrag.interrupt import Interrupted
+    from torquedrag.viz import recorder_process as rp
+
+    rrd = tmp_path / "run.rrd"
+    rec = rp.RecorderProcess(rrd_path=rrd)
+    try:
+        rec._started = True
+        os.kill(rec._proc.pid, signal.SIGSTOP)
+        t0 = time.monotonic()
+        with pytest.raises(Interrupted) as e:
+            rec.finish(SimpleNamespace(summary={"status": "interrupted", "signal": "SIGTERM"}, time_s=[0.0]))
+        assert e.value.exit_code == 143
+        assert time.monotonic() - t0 < rp.INTERRUPTED_TIMEOUT_S + 30.0
+        assert rec._proc.returncode is not None   # killed
+    finally:
+        if rec._proc.poll() is None:
+            rec._proc.kill()
+            rec._proc.wait(10)
+    assert not rrd.exists()
+
+
+@pytest.mark.parametrize("kind", ["input", "interrupt"])
+def test_a_dead_recording_process_does_not_replace_the_error_in_flight(tmp_path, monkeypatch, kind):
+    # review18 #7: the run fails (here: the scenario file is missing, or a SIGTERM while it loads) while the
+    # recording process is dead; closing the recording fails too (OutputError), but the command reports the
+    # first error (exit 2 for the input, 143 for the interrupt), not the recording's
+    import argparse
+    import signal
+
+    from torquedrag.cli import cosim as cli_cosim
+    from torquedrag.errors import InputError
+    from torquedrag.interrupt import Interrupted
+    from torquedrag.viz.recorder_process import RecorderProcess
+
+    rec = RecorderProcess(rrd_path=tmp_path / "run.rrd")
+    rec._started = True   # as if the run had started: close() must talk to it
+    rec._proc.kill()
+    rec._proc.wait(10)
+    monkeypatch.setattr(cli_cosim, "_recorder", lambda args: rec)
+    if kind == "interrupt":
+        import torquedrag
+
+        def interrupted(*a, **k):
+            raise Interrupted(signal.SIGTERM)
+
+        monkeypatch.setattr(torquedrag, "load_scenario", interrupted)
+    args = argparse.Namespace(scenario=str(tmp_path / "missing.toml"), rrd=str(tmp_path / "run.rrd"), spawn=False,
+                              viewer_port=9876, json=False, fmu_dir=None, no_progress=True, debug=False)
+    with pytest.raises(InputError if kind == "input" else Interrupted) as e:
+        cli_cosim.run(args)
+    assert "recording process" not in str(e.value)
+    assert rec._proc.stdout.closed

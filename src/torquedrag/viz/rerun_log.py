@@ -442,7 +442,13 @@ class CosimRecorder:
             reason = None
         except Exception as e:   # rerun's errors (a flush that timed out, a failed viewer connection)
             reason = f"rerun: {e}"
-            if self.spawn and self._file is not None and self._file.error is None:
+            # a flush that timed out: rerun took nothing for FLUSH_TIMEOUT_S (a viewer that accepted the connection
+            # and does not read holds up every sink, the file's too); each later flush would wait as long again,
+            # so the recording fails now instead of crawling on at one flush every FLUSH_TIMEOUT_S
+            timed_out = "timed out" in str(e).lower()
+            if timed_out:
+                reason = f"rerun: {e} within {FLUSH_TIMEOUT_S:g} s (a viewer that does not read?)"
+            if self.spawn and self._file is not None and self._file.error is None and not timed_out:
                 # the viewer's connection (closed or killed viewer): the file's pipe has no error, so the
                 # recording goes on; the file is read back at the end
                 if not self._viewer_lost:

@@ -363,13 +363,17 @@ class RecorderProcess:
             except OSError:
                 pass
         deadline = time.monotonic() + END_TIMEOUT_S
-        while True:
-            try:
-                p.wait(timeout=0.05)
-                break
-            except subprocess.TimeoutExpired:
-                if time.monotonic() > deadline or interrupt.requested() is not None:
-                    p.kill()
+        try:
+            while True:
+                try:
+                    p.wait(timeout=0.05)
+                    break
+                except subprocess.TimeoutExpired:
+                    if time.monotonic() > deadline or interrupt.requested() is not None:
+                        p.kill()
+        except BaseException:   # Interrupted from the signal handler (outside interrupt.deferred)
+            p.kill()
+            raise
         self._relay.join(1.0)   # its last warnings, before the command's own last lines
 
 

@@ -345,7 +345,8 @@ def bench_cosim(tab: Table, quick: bool, fmu_dir: Path | None, out: dict, tmp: P
     """The Quickstart demo's command, ``torquedrag cosim scenarios/cosim/trip_out.toml`` (bench/workers.py
     cli_cosim: cli.main in a fresh process), with ``--rrd`` as the Quickstart runs it and without recording:
     wall time from process start split into start-up (to the first step) and stepping (the 150 s schedule,
-    with the recording when --rrd); the rest (summary, closing the recording, exit) is neither.  The first
+    with the recording when --rrd); the rest (summary, closing the recording, exit) is neither.  Unlike the
+    other figures, not pinned to one CPU (the user's command is not; its recording process uses the other core).  The first
     run follows the FMU build (which compiled the TorqueDrag FMU's kernels into the numba cache)."""
     if fmu_dir is None or not all((fmu_dir / f).is_file() for f in ("TorqueDrag.fmu", "Drawworks.fmu", "TopDrive.fmu")):
         tab.add("cosim demo", None, note="skipped: FMUs not built")
@@ -369,8 +370,9 @@ def bench_cosim(tab: Table, quick: bool, fmu_dir: Path | None, out: dict, tmp: P
         tab.add(f"cosim demo `torquedrag cosim trip_out.toml` ({what}; 150 s, 1500 steps): start-up", r["startup_s"],
                 value_text=f"{fmt_t(r['startup_s'])} = {100 * share:.0f} % of {fmt_t(r['process_wall_s'])}",
                 goal="< 30 %" if rrd else "", ratio=None,
-                note=f"interpreter + CLI import {fmt_t(r['import_s'])}, then parsing, the recording process "
-                     f"started (it imports rerun alongside), scenario and solver imports, FMU extraction and "
+                note=f"interpreter + CLI import {fmt_t(r['import_s'])}, then parsing, "
+                     + ("the recording process started (it imports rerun alongside), " if rrd else "")
+                     + f"scenario and solver imports, FMU extraction and "
                      f"instantiation (kernels from the numba cache), initialisation; first run after the FMU build "
                      f"{fmt_t(first['process_wall_s'])} (start-up {fmt_t(first['startup_s'])})")
         tab.add(f"cosim demo ({what}): stepping", r["stepping_s"],

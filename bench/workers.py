@@ -180,8 +180,13 @@ def cmd_cli_cosim(fmu_dir: str, scenario: str, t_process: float, rrd: str = "") 
     everything before the first step (interpreter, imports, argument parsing, scenario, FMU extraction,
     instantiation with the FMUs' kernels from the numba cache, initialisation, the recorder), stepping the
     schedule's steps (with the recording, when --rrd), then the summary and the recording's close.  The CLI
-    ends the process itself (os._exit after hosting FMUs): the figures are printed from that exit."""
+    ends the process itself (os._exit after hosting FMUs): the figures are printed from that exit.
+
+    Not pinned: the command runs on every CPU this machine gives it, as the Quickstart's does (its recording
+    process works on the other core); bench/run.py pins everything else to one CPU."""
     t0 = time.perf_counter()
+    if hasattr(os, "sched_setaffinity"):
+        os.sched_setaffinity(0, range(os.cpu_count() or 1))
     import torquedrag.cli  # noqa: F401
     import torquedrag.cli.cosim as cli_cosim
 

@@ -174,8 +174,7 @@ class ElasticString:
         self._sec_part = None
         if len(sc.string.sections) == 1:
             self._sec_part = self._section_part(0.0, None, None)
-        self._window: deque = deque()
-        self._wmin: deque = deque(); self._wmax: deque = deque()
+        self._window: deque = deque()   # (time, rpm sum, count, step min, step max) of each step in the window
         self._mono_min: deque = deque(); self._mono_max: deque = deque()   # the window's running min / max
         self._wsum = 0.0; self._wcnt = 0.0
         self._time_s = 0.0
@@ -235,7 +234,7 @@ class ElasticString:
         return {"v": self._v.tolist(), "w": self._w.tolist(), "T": self._T.tolist(), "Q": self._Q.tolist(),
                 "st": self._st.tolist(), "init": self._initialized, "time": self._time_s,
                 "wsum": self._wsum, "wcnt": self._wcnt,         # the running sums, not re-added (round-off)
-                "window": [[t, s_, c_, lo, hi] for (t, s_, c_), lo, hi in zip(self._window, self._wmin, self._wmax)],
+                "window": [list(e) for e in self._window],
                 # the bit depths of the contact profile and of the element coefficients in use (they are
                 # refreshed only after the bit moved far): restored, the next steps equal the continuation
                 "geometry_at": [-1.0 if self._ref_L is None else float(self._ref_L),
@@ -247,11 +246,11 @@ class ElasticString:
         self._initialized = bool(s["init"])
         self._time_s = float(s["time"])
         self._inp_key = None
-        self._window, self._wmin, self._wmax = deque(), deque(), deque()
+        self._window = deque()
         self._mono_min, self._mono_max = deque(), deque()
         self._wsum = self._wcnt = 0.0
         for t, s_, c_, lo, hi in s["window"]:
-            self._window.append((t, s_, c_)); self._wmin.append(lo); self._wmax.append(hi)
+            self._window.append((t, s_, c_, lo, hi))
             self._wsum += s_; self._wcnt += c_
             self._push_extremes(t, lo, hi)
         if "wsum" in s:
@@ -615,14 +614,12 @@ class ElasticString:
         return out
 
     def _push_window(self, t: float, stats) -> None:
-        self._window.append((t, stats[2], stats[3]))
-        self._wmin.append(stats[0]); self._wmax.append(stats[1])
+        self._window.append((t, stats[2], stats[3], stats[0], stats[1]))
         self._wsum += stats[2]; self._wcnt += stats[3]
         self._push_extremes(t, stats[0], stats[1])
         cut = t - self._ep.stick_slip_window_s + 1e-9
         while self._window and self._window[0][0] <= cut:
-            _, s_, c_ = self._window.popleft()
-            self._wmin.popleft(); self._wmax.popleft()
+            _, s_, c_, _, _ = self._window.popleft()
             self._wsum -= s_; self._wcnt -= c_
         for mono in (self._mono_min, self._mono_max):
             while mono and mono[0][0] <= cut:
@@ -643,7 +640,7 @@ class ElasticString:
         """Stick-slip severity (max - min) / mean of the bit rpm over the window [1] (0 below a 1 rpm mean)."""
         if not self._window:
             return 0.0
-        lo = self._mono_min[0][1]   # = min(self._wmin), kept as the window slides (_push_extremes)
+        lo = self._mono_min[0][1]   # = the window's least step minimum, kept as it slides (_push_extremes)
         hi = self._mono_max[0][1]
         mean = self._wsum / max(self._wcnt, 1.0)
         if abs(mean) < MIN_MEAN_RPM:   # no rotation to speak of

@@ -81,7 +81,7 @@ def test_bad_arguments_raise_on_every_call(scenario):
 def test_trusted_constructors_give_the_dataclass_instances(scenario):
     r = td.solve(td.prepare(scenario), operation="trip_out")
     values = {f.name: getattr(r, f.name) for f in dataclasses.fields(TDResult)}
-    a, b = TDResult(**values), TDResult._trusted(**values)
+    a, b = TDResult(**values), TDResult._from_dict(values)
     assert type(b) is TDResult and vars(a) == vars(b)
     with pytest.raises(dataclasses.FrozenInstanceError):
         b.hookload_N = 0.0

@@ -671,7 +671,7 @@ class ElasticString:
                 f"cannot rotate: surface torque {torque / 1e3:.2f} kN·m exceeds the top-drive limit {tq / 1e3:.2f} kN·m"
         stretch = float(np.dot(self._T, self._flex_a)) + self._stretch_p
         twist = float(np.dot(self._Q, self._flex_t)) / (2.0 * math.pi)
-        return StepOutputs._from_values({
+        return StepOutputs._from_dict({
             "hookload_N": hook, "surface_torque_Nm": torque, "bit_depth_m": L, "surface_axial_force_N": surface,
             "max_contact_force_N_per_m": float(o[kn.O_XMAX]), "lock_up": lock, "lock_up_reason": why,
             "operation_code": self.operation_code(a, rpm), "axial_velocity_m_per_s": a, "rpm": rpm,

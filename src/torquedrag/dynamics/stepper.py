@@ -150,7 +150,7 @@ class StepOutputs:
         _check_step_outputs(self.__dict__)
 
     @classmethod
-    def _from_values(cls, values: dict) -> "StepOutputs":
+    def _from_dict(cls, values: dict) -> "StepOutputs":
         """The same frozen StepOutputs from a dict of every field, without the generated ``__init__`` (the
         elastic string's per-step path: about 3 µs less a step); the same checks as ``__post_init__``."""
         _check_step_outputs(values)

@@ -96,16 +96,10 @@ class TDResult:
     stabiliser_side_forces: tuple = ()
 
     @classmethod
-    def _trusted(cls, **values) -> "TDResult":
-        """A result from the solver's own values, without the dataclass ``__init__`` (internal: about a
-        microsecond less per solve; the instance is the same frozen TDResult).  Every field without a
-        default must be given."""
-        return cls._from_dict(values)
-
-    @classmethod
     def _from_dict(cls, values: dict) -> "TDResult":
-        """:meth:`_trusted` from a dict of field values (the solver's hot path: a dict literal is built
-        faster than keyword arguments are packed)."""
+        """A result from the solver's own values, without the dataclass ``__init__`` (internal: a few
+        microseconds less per solve; the instance is the same frozen TDResult).  Every field without a
+        default must be given; a dict, because a dict literal is built faster than keywords are packed."""
         obj = object.__new__(cls)
         d = obj.__dict__
         d.update(_TD_DEFAULTS)

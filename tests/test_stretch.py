@@ -8,6 +8,7 @@ frictionless, mud-filled hole must equal that closed form.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -96,3 +97,20 @@ def test_one_section_pressure_stretch_is_the_library_formula(mud_vertical):
     ref = float(np.sum(pressure_strain(pmud, pmud, OD, ID, E, NU) * (hi - lo)))
     assert s._pressure_stretch(1500.0, lo, hi) == pytest.approx(ref, rel=1e-12)
     assert ref == pytest.approx(-(1 - 2 * NU) * RHO_F * G * 1500.0 ** 2 / (2 * E), rel=1e-12)
+
+
+def test_multi_section_pressure_stretch_is_the_library_formula():
+    # three sections (drill pipe, HWDP, collars): the closed form per element with its length-averaged E equals
+    # pressure_strain with the length-averaged diameters and E, summed over the elements
+    sc = td.load_scenario(Path(__file__).resolve().parents[1] / "scenarios" / "real" / "land_well.toml")
+    s = make_string(sc, dynamics="elastic")
+    s.step(0.1, 0.0, 0.0)
+    L = s.bit_depth_m
+    lo = np.linspace(0.0, L, 61)[:-1]
+    hi = lo + L / 60
+    grid = td.prepare(sc).grid
+    pmud = sc.fluid.mud_density_kg_per_m3 * G * np.interp(0.5 * (lo + hi), grid.s_m, grid.pos_m[:, 2])
+    prop = lambda attr: sc.string.property_profile([getattr(x, attr) for x in sc.string.sections], L, lo, hi)  # noqa: E731
+    ref = float(np.sum(pressure_strain(pmud, pmud, prop("od_m"), prop("id_m"), prop("youngs_modulus_Pa"), NU)
+                       * (hi - lo)))
+    assert s._pressure_stretch(L, lo, hi) == pytest.approx(ref, rel=1e-12)

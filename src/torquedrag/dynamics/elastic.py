@@ -50,7 +50,6 @@ from ..solver import kernel as skn
 from ..solver.core import _profiles, _profiles_compiled, _solve_fast, coefficients, run_march, solve_on_grid
 from ..solver.grid import td_tolerance_m
 from ..solver.motion import Motion
-from ..string.stretch import pressure_strain
 from ..units import G, RPM
 from . import kernel as kn
 from .stepper import MAX_RPM, OPERATION_CODES, StepOutputs, StepperParams, _check_inputs, operation_code
@@ -423,13 +422,11 @@ class ElasticString:
         secs = sc.string.sections
         tvd = np.interp(0.5 * (lo + hi), self._prep.grid.s_m, self._prep.grid.pos_m[:, 2])
         pmud = sc.fluid.mud_density_kg_per_m3 * G * tvd
-        if len(secs) == 1:   # the geometry is refreshed every GEOMETRY_TOLERANCE_m: the one-section case in closed form
-            # pressure_strain with the same mud inside and out, p_i = p_o = p: (1 - 2 nu) p (A_i - A_o) / (E A_s)
-            # = -(1 - 2 nu) p / E (A_o - A_i = A_s), whatever the diameters
-            return float(-(1.0 - 2.0 * POISSON) / secs[0].youngs_modulus_Pa * np.dot(pmud, hi - lo))
-        prop = lambda vals: sc.string.property_profile(vals, L, lo, hi)  # noqa: E731
-        return float(np.sum(pressure_strain(pmud, pmud, prop([s_.od_m for s_ in secs]), prop([s_.id_m for s_ in secs]),
-                                            prop([s_.youngs_modulus_Pa for s_ in secs]), POISSON) * (hi - lo)))
+        # pressure_strain with the same mud inside and out, p_i = p_o = p: (1 - 2 nu) p (A_i - A_o) / (E A_s)
+        # = -(1 - 2 nu) p / E (A_o - A_i = A_s), whatever the diameters (refreshed with the geometry: kept cheap)
+        E = (secs[0].youngs_modulus_Pa if len(secs) == 1 else
+             sc.string.property_profile([s_.youngs_modulus_Pa for s_ in secs], L, lo, hi))
+        return float(-(1.0 - 2.0 * POISSON) * np.sum(pmud / E * (hi - lo)))
 
     def _section_part(self, L: float, lo: np.ndarray, hi: np.ndarray) -> tuple:
         """Section values of the elements [lo, hi] (cell-averaged over the sections, which move with the bit
